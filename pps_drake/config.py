@@ -1,0 +1,145 @@
+"""Configuration: dataclasses that Drake's YAML loader reads, with checks that fail in one clear line.
+
+(No `from __future__ import annotations` here: Drake's YAML reads the fields' real types.)
+
+A YAML file holds any subset of the fields of `WorldConfig`; what it leaves out keeps the defaults here.
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from pps_drake.errors import ConfigError
+
+JOINT_NAMES = ("left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2")
+FINGER_JOINT_NAMES = ("l_gripper_l_finger_joint", "l_gripper_r_finger_joint")
+FINGER_STROKE = 0.020833  # m, published travel of each finger (0 = closed)
+NEUTRAL_Q = (0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0)  # baxter_interface Limb.move_to_neutral
+# Home: neutral with the shoulder turned in (s0 = -0.4), so that the hand rests in view just beyond the
+# table's left edge, 23 cm above it (at neutral itself it is 0.84 m to the left, out of the camera's view).
+HOME_Q = (-0.4, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0)
+BLOCK_COLORS = ("red", "green", "blue")
+
+
+@dataclass
+class CameraSettings:
+    """The fixed RGB-D camera, placed by a position and a point it looks at (world frame, metres).
+
+    The default is above and in front of Baxter's head, looking down at the table: it holds the whole
+    reachable table top and the home hand, and sees the palm marker in most poses.
+    """
+    width: int = 160
+    height: int = 120
+    fov_y_degrees: float = 45.0  # with 160x120 this gives the Kinect's ~58 x 45 degree view
+    position: list[float] = field(default_factory=lambda: [0.25, 0.05, 2.05])
+    look_at: list[float] = field(default_factory=lambda: [0.75, 0.05, 0.80])
+    z_near: float = 0.1
+    z_far: float = 6.0
+
+
+@dataclass
+class SceneSettings:
+    """Where things stand. Heights follow the published Baxter set-up (base 0.93 m, table top 0.775 m)."""
+    robot_base_xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.93])
+    table_xy: list[float] = field(default_factory=lambda: [0.88, 0.0])  # published 1.0; see README
+    table_top_z: float = 0.775
+    blocks: list[str] = field(default_factory=list)  # colours, each once: red, green, blue
+    palm_marker: bool = True
+
+
+@dataclass
+class ControlSettings:
+    """Dynamic mode: the discrete plant and the joint PD controllers (SAP, JointActuator gains)."""
+    time_step: float = 0.002
+    arm_kp: list[float] = field(default_factory=lambda: [800.0, 800.0, 400.0, 400.0, 100.0, 100.0, 50.0])
+    arm_kd: list[float] = field(default_factory=lambda: [60.0, 60.0, 25.0, 25.0, 4.0, 4.0, 2.0])
+    finger_kp: float = 2000.0
+    finger_kd: float = 20.0
+    # Baxter's own controller compensates gravity; we model that by switching gravity off for the robot.
+    robot_gravity: bool = False
+
+
+@dataclass
+class AgentSettings:
+    """How the agent follows a joint-space path and when it takes a percept."""
+    update_period: float = 0.02  # s
+    max_joint_speed: float = 0.8  # rad/s of the fastest joint on a segment (dynamic mode)
+    settle_tolerance: float = 0.005  # rad: |measured - commanded| per joint to count as arrived
+    settle_timeout: float = 3.0  # s: take the percept anyway (the arm is blocked)
+
+
+@dataclass
+class ReflexSettings:
+    """The innate Palmar reflex: when enabled and the beam is broken, the fingers close."""
+    enabled: bool = False
+    period: float = 0.004  # s between checks of the beam
+
+
+@dataclass
+class WorldConfig:
+    mode: str = "kinematic"  # "kinematic" (no dynamics) or "dynamic" (contact physics)
+    home_q: list[float] = field(default_factory=lambda: list(HOME_Q))
+    home_aperture: float = 100.0  # percent open
+    camera: CameraSettings = field(default_factory=CameraSettings)
+    scene: SceneSettings = field(default_factory=SceneSettings)
+    control: ControlSettings = field(default_factory=ControlSettings)
+    agent: AgentSettings = field(default_factory=AgentSettings)
+    reflex: ReflexSettings = field(default_factory=ReflexSettings)
+
+    def validate(self) -> "WorldConfig":
+        _check(self.mode in ("kinematic", "dynamic"), f"mode must be 'kinematic' or 'dynamic', not {self.mode!r}")
+        _check_len("home_q", self.home_q, 7)
+        _check(0.0 <= self.home_aperture <= 100.0, f"home_aperture must be within 0..100 %, not {self.home_aperture}")
+        c = self.camera
+        _check(8 <= c.width <= 4096 and 8 <= c.height <= 4096, f"camera size {c.width}x{c.height} is out of range")
+        _check(1.0 < c.fov_y_degrees < 170.0, f"camera.fov_y_degrees must be within (1, 170), not {c.fov_y_degrees}")
+        _check_len("camera.position", c.position, 3)
+        _check_len("camera.look_at", c.look_at, 3)
+        _check(0.0 < c.z_near < c.z_far, "camera needs 0 < z_near < z_far")
+        s = self.scene
+        _check_len("scene.robot_base_xyz", s.robot_base_xyz, 3)
+        _check_len("scene.table_xy", s.table_xy, 2)
+        for b in s.blocks:
+            _check(b in BLOCK_COLORS, f"unknown block colour {b!r}; choose from {', '.join(BLOCK_COLORS)}")
+        _check(len(set(s.blocks)) == len(s.blocks), "each block colour may appear once in scene.blocks")
+        k = self.control
+        _check(0.0 < k.time_step <= 0.01, f"control.time_step must be within (0, 0.01] s, not {k.time_step}")
+        _check_len("control.arm_kp", k.arm_kp, 7)
+        _check_len("control.arm_kd", k.arm_kd, 7)
+        _check(all(v > 0 for v in k.arm_kp + [k.finger_kp]), "controller gains kp must be positive")
+        a = self.agent
+        _check(a.update_period > 0 and a.max_joint_speed > 0 and a.settle_tolerance > 0 and a.settle_timeout > 0,
+               "agent.update_period, max_joint_speed, settle_tolerance and settle_timeout must be positive")
+        _check(self.reflex.period > 0, "reflex.period must be positive")
+        return self
+
+
+def _check(ok: bool, message: str) -> None:
+    if not ok:
+        raise ConfigError(message)
+
+
+def _check_len(name: str, value, n: int) -> None:
+    _check(len(value) == n and all(math.isfinite(float(v)) for v in value),
+           f"{name} must hold {n} finite numbers, not {list(value)!r}")
+
+
+def load_world_config(path: str | Path | None = None, **overrides) -> WorldConfig:
+    """Defaults, then the YAML file at `path` (if any), then keyword overrides of top-level fields."""
+    config = WorldConfig()
+    if path is not None:
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError(f"config file not found: {p}")
+        try:
+            config = yaml_load_typed(schema=WorldConfig, filename=str(p), defaults=config)
+        except Exception as e:  # Drake's YAML errors are long; keep the first line
+            raise ConfigError(f"config file {p} is not a valid WorldConfig: {str(e).splitlines()[0]}") from None
+    return dataclasses.replace(config, **overrides).validate()
+
+
+def dump_config(config) -> str:
+    return yaml_dump_typed(config)

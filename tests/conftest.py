@@ -1,0 +1,52 @@
+"""Shared, session-wide fixtures: worlds and ground truth are built once (each takes ~0.5 s)."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pps_drake.config import ReflexSettings, SceneSettings, WorldConfig
+from pps_drake.ground_truth import GroundTruth
+from pps_drake.world import build_world
+
+REPO = Path(__file__).resolve().parents[1]
+FACTS = REPO.parent / "shared" / "baxter" / "baxter_facts.json"
+
+
+@pytest.fixture(scope="session")
+def facts():
+    if not FACTS.is_file():
+        pytest.skip(f"published Baxter facts not present at {FACTS}")
+    return json.loads(FACTS.read_text())
+
+
+@pytest.fixture(scope="session")
+def truth():
+    return GroundTruth(WorldConfig())
+
+
+@pytest.fixture(scope="session")
+def kinematic_world():
+    return build_world(WorldConfig(mode="kinematic"))
+
+
+@pytest.fixture(scope="session")
+def dynamic_config():
+    return WorldConfig(mode="dynamic", scene=SceneSettings(blocks=["red"]), reflex=ReflexSettings(enabled=True))
+
+
+def random_valid_configurations(truth, n, seed, start=None, margin_px=2.0):
+    """A babbling-like random walk (eq. 9 steps) kept to within limits, collision free, palm in view."""
+    rng = np.random.default_rng(seed)
+    lower, upper = truth.joint_limits()
+    q = np.asarray(truth.config.home_q if start is None else start, float)
+    out = []
+    while len(out) < n:
+        candidate = q + rng.normal(0.0, 0.1 * (upper - lower))
+        if not truth.within_limits(candidate) or not truth.config_collision_free(candidate):
+            continue
+        if not truth.in_view(truth.palm_uv_depth(candidate), margin_px)[0]:
+            continue
+        q = candidate
+        out.append(q)
+    return np.array(out)
