@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import sys
 
@@ -40,6 +41,7 @@ def make_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = make_parser().parse_args(argv)
+    logging.getLogger("drake").setLevel(logging.WARNING)  # Drake's INFO lines are not for users
     try:
         return args.run(args)
     except KeyboardInterrupt:

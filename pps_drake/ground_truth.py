@@ -105,7 +105,7 @@ class GroundTruth:
         return d_projection @ R_CW @ J_W
 
     def inverse_kinematics(self, palm_xyz: np.ndarray, q_seed: np.ndarray, gripper_down: bool = True,
-                           finger_axis: np.ndarray | None = None, tolerance: float = 0.002, attempts: int = 10,
+                           finger_axis: np.ndarray | None = None, tolerance: float = 0.002, attempts: int = 30,
                            seed: int = 0) -> np.ndarray | None:
         """A collision-free q (7,) whose palm is at palm_xyz (world), the fingers pointing down if asked,
         and the fingers' travel direction (gripper y) along `finger_axis` (world) if given.
@@ -131,7 +131,12 @@ class GroundTruth:
                 ik.AddAngleBetweenVectorsConstraint(self.plant.world_frame(), np.asarray(finger_axis, float),
                                                     self._gripper_base, [0, 1, 0], 0.0, 0.1)
             ik.AddMinimumDistanceLowerBoundConstraint(0.01)
-            start = np.asarray(q_seed, float) if k == 0 else rng.uniform(lower, upper)
+            # Restarts: the seed, then the seed perturbed, then anywhere (the solver is local).
+            start = np.asarray(q_seed, float)
+            if 0 < k <= attempts // 2:
+                start = np.clip(start + rng.normal(0.0, 0.3, 7), lower, upper)
+            elif k > attempts // 2:
+                start = rng.uniform(lower, upper)
             prog = ik.get_mutable_prog()
             prog.AddQuadraticErrorCost(np.eye(self.plant.num_positions()) * 0.01, self.full_q(start), ik.q())
             prog.SetInitialGuess(ik.q(), self.full_q(start))

@@ -84,9 +84,10 @@ def sample_unoccluded_placements(world, ground_truth: GroundTruth, rng: np.rando
                                  max_tries: int = 200, **kwargs) -> dict[str, RigidTransform]:
     """As `sample_block_placements`, and also unoccluded by the arm at home in the rendered image."""
     colors = list(world.models.blocks) if colors is None else colors
+    context = world.create_context()
     for _ in range(max_tries):
         poses = sample_block_placements(rng, ground_truth, colors, world.config.scene, **kwargs)
-        context = world.create_context(block_poses=poses)
+        world.set_block_poses(context, poses)
         if all(f >= min_visible for f in visible_fractions(world, context, ground_truth).values()):
             return poses
     raise RuntimeError(f"no unoccluded placement of {colors} found in {max_tries} tries")

@@ -113,22 +113,29 @@ class World:
 
     def create_context(self, q: np.ndarray | None = None, aperture: float | None = None,
                        block_poses: dict[str, RigidTransform] | None = None) -> Context:
-        """A fresh context with the robot at q (default home), the agent holding it, blocks posed."""
+        """A fresh context with the robot at q (default home), the agent holding it, blocks posed.
+
+        Contexts are costly to make (each clones the renderer): reuse one, moving the robot with `place`.
+        """
         context = self.diagram.CreateDefaultContext()
-        q = np.asarray(self.config.home_q if q is None else q, float)
-        aperture = self.config.home_aperture if aperture is None else float(aperture)
-        command = np.concatenate([q, [aperture]])
-        self.agent.reset(self.agent.GetMyMutableContextFromRoot(context), command)
-        self.reflex.reset(self.reflex.GetMyMutableContextFromRoot(context), aperture)
-        if self.mode == "dynamic":
-            plant_context = self.plant.GetMyMutableContextFromRoot(context)
-            for joint, value in zip(robot_joints(self.plant, self.models.robot),
-                                    np.concatenate([q, fingers_from_aperture(aperture)])):
-                joint.set_translation(plant_context, value) if joint.type_name() == "prismatic" \
-                    else joint.set_angle(plant_context, value)
+        self.place(context, q, aperture)
         if block_poses:
             self.set_block_poses(context, block_poses)
         return context
+
+    def place(self, context: Context, q: np.ndarray | None = None, aperture: float | None = None) -> None:
+        """Put the robot at q (7,) and aperture, with the agent holding that command and no path."""
+        q = np.asarray(self.config.home_q if q is None else q, float)
+        aperture = self.config.home_aperture if aperture is None else float(aperture)
+        self.agent.reset(self.agent.GetMyMutableContextFromRoot(context), np.concatenate([q, [aperture]]))
+        self.reflex.reset(self.reflex.GetMyMutableContextFromRoot(context), aperture)
+        if self.mode == "dynamic":
+            plant_context = self.plant.GetMyMutableContextFromRoot(context)
+            positions = np.concatenate([q, fingers_from_aperture(aperture)])
+            for joint, value in zip(robot_joints(self.plant, self.models.robot), positions):
+                joint.set_translation(plant_context, value) if joint.type_name() == "prismatic" \
+                    else joint.set_angle(plant_context, value)
+            self.plant.SetVelocities(plant_context, self.models.robot, np.zeros(9))
 
     def set_block_poses(self, context: Context, poses: dict[str, RigidTransform]) -> None:
         unknown = set(poses) - set(self.models.blocks)

@@ -1,0 +1,67 @@
+"""The command line: subcommands with --help, the scene job's files, and one-line errors."""
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from pps_drake.cli import main, make_parser
+
+
+def run(*args, **kwargs):
+    exe = shutil.which("pps-drake")
+    command = [exe, *args] if exe else [sys.executable, "-m", "pps_drake.cli", *args]
+    return subprocess.run(command, capture_output=True, text=True, timeout=300, **kwargs)
+
+
+def test_help_lists_every_subcommand_and_each_has_help():
+    result = run("--help")
+    assert result.returncode == 0
+    subcommands = list(make_parser()._subparsers._group_actions[0].choices)
+    assert subcommands and all(name in result.stdout for name in subcommands)
+    for name in subcommands:
+        assert run(name, "--help").returncode == 0
+
+
+def test_scene_writes_images_and_facts(tmp_path):
+    out = tmp_path / "scene"
+    assert main(["scene", "--out", str(out), "--seed", "1"]) == 0
+    for name in ("rgb.png", "depth.png", "label.png", "scene.json", "config.yaml"):
+        assert (out / name).stat().st_size > 0
+    scene = json.loads((out / "scene.json").read_text())
+    assert set(scene) >= {"camera", "joints", "home_q", "palm_uv_depth"}
+    assert set(scene["camera"]) >= {"width", "height", "fx", "fy", "cx", "cy", "pose"}
+    assert scene["joints"]["names"] == ["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"]
+    assert len(scene["joints"]["lower"]) == len(scene["joints"]["upper"]) == 7
+    u, v, depth = scene["palm_uv_depth"]
+    assert 0 <= u < 160 and 0 <= v < 120 and depth > 0
+    assert not list(out.glob(".*.tmp"))  # written atomically, no leftovers
+
+
+def test_same_seed_gives_the_same_scene(tmp_path):
+    for name in ("a", "b"):
+        assert main(["scene", "--out", str(tmp_path / name), "--seed", "4"]) == 0
+    assert (tmp_path / "a" / "scene.json").read_text() == (tmp_path / "b" / "scene.json").read_text()
+    assert (tmp_path / "a" / "rgb.png").read_bytes() == (tmp_path / "b" / "rgb.png").read_bytes()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["scene", "--out", "x", "--config", "/no/such/config.yaml"], "config file not found"),
+    (["scene", "--out", "x", "--seed", "-3"], "seed"),
+])
+def test_bad_input_is_one_line_and_a_nonzero_exit(args, words, tmp_path):
+    result = run(*args, cwd=tmp_path)
+    assert result.returncode != 0
+    assert words in result.stderr
+    assert "Traceback" not in result.stderr
+    assert len([line for line in result.stderr.splitlines() if line.strip()]) <= 2  # usage line + error
+
+
+def test_out_of_range_config_value_is_one_line(tmp_path):
+    config = tmp_path / "bad.yaml"
+    config.write_text("camera:\n  fov_y_degrees: 400\n")
+    result = run("scene", "--out", str(tmp_path / "o"), "--config", str(config))
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [result.stderr.strip()]
+    assert "fov_y_degrees" in result.stderr and "Traceback" not in result.stderr

@@ -1,0 +1,101 @@
+"""The dynamic world: PD tracking, the Palmar reflex grasp, and a swipe that bumps a block."""
+import dataclasses
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from pps_drake.config import ReflexSettings, SceneSettings, WorldConfig
+from pps_drake.ground_truth import GroundTruth
+from pps_drake.models import HAND_BODIES, block_pose_on_table
+from pps_drake.world import build_world, follow_path
+from conftest import random_valid_configurations
+
+
+def command(q, aperture=100.0):
+    return np.concatenate([q, [aperture]])
+
+
+def start(world, **kwargs):
+    simulator = Simulator(world.diagram, world.create_context(**kwargs))
+    simulator.Initialize()
+    return simulator, simulator.get_mutable_context()
+
+
+def test_arm_reaches_commanded_configurations_within_a_hundredth_of_a_radian(dynamic_config, truth):
+    config = dataclasses.replace(dynamic_config, scene=SceneSettings(blocks=[]))
+    world = build_world(config)
+    home = np.array(config.home_q)
+    targets = [q for q in random_valid_configurations(truth, 40, seed=5)[::8]
+               if truth.segment_collision_free(home, q)][:4]
+    assert len(targets) >= 3
+    simulator, context = start(world)
+    for target in targets:
+        assert follow_path(world, simulator, np.array([command(target), command(home)]))
+    for target in targets:  # each from home, measured on arrival
+        assert follow_path(world, simulator, np.array([command(target)]))
+        error = np.abs(world.robot_positions(context)[:7] - target)
+        assert error.max() < 0.01, f"joint errors {error.round(4)}"
+        assert follow_path(world, simulator, np.array([command(home)]))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_reflex_grasps_a_block_between_the_open_fingers_and_carries_it(dynamic_config, seed):
+    world, truth = build_world(dynamic_config), GroundTruth(dynamic_config)
+    rng = np.random.default_rng(seed)
+    x, y = rng.uniform([0.6, -0.1], [0.85, 0.3])
+    top = dynamic_config.scene.table_top_z
+    q_grasp = truth.inverse_kinematics([x, y, top + 0.075], dynamic_config.home_q, seed=seed)
+    q_lift = truth.inverse_kinematics([x, y, top + 0.175], q_grasp, seed=seed)
+    q_carry = truth.inverse_kinematics([x - 0.1, y + 0.05, top + 0.175], q_lift, seed=seed)
+    assert q_grasp is not None and q_lift is not None and q_carry is not None
+    block = block_pose_on_table(dynamic_config.scene, x, y, rng.uniform(-np.pi, np.pi))
+    simulator, context = start(world, q=q_grasp, block_poses={"red": block})
+    assert world.port("palmar_signal").Eval(context)[0] == 1.0  # the block stands in the beam
+    assert follow_path(world, simulator, np.array([command(q_grasp)]))
+    aperture = world.port("proprioception").Eval(context)[7]
+    assert world.port("reflex_active").Eval(context)[0] == 1.0
+    assert 20.0 < aperture < 80.0, f"fingers should close onto the 3.5 cm block, aperture {aperture:.1f} %"
+    block_before = world.block_poses(context)["red"].translation()
+    palm_before = truth.palm_point(world.robot_positions(context)[:7])
+    assert follow_path(world, simulator, np.array([command(q_lift), command(q_carry)]))
+    block_after = world.block_poses(context)["red"].translation()
+    palm_after = truth.palm_point(world.robot_positions(context)[:7])
+    assert block_after[2] - block_before[2] > 0.09  # lifted 10 cm
+    assert np.linalg.norm((block_after - block_before) - (palm_after - palm_before)) < 0.015  # moved with the hand
+    log = world.contact_monitor.log(world.contact_monitor.GetMyContextFromRoot(context))
+    assert log.hand_touched("red", HAND_BODIES)
+
+
+def test_a_side_swipe_bumps_the_block_and_the_fingers_stay_open_without_the_reflex(dynamic_config):
+    config = dataclasses.replace(dynamic_config, reflex=ReflexSettings(enabled=False))
+    world, truth = build_world(config), GroundTruth(config)
+    top = config.scene.table_top_z
+    x, y = 0.75, 0.15
+    # The palm sweeps along -y through the block at its mid-height, the fingers' travel along y so that
+    # the leading finger meets it side on.
+    path, q = [], np.array(config.home_q)
+    for yy in np.linspace(y + 0.15, y - 0.15, 7):
+        q = truth.inverse_kinematics([x, yy, top + 0.055], q, finger_axis=[0, 1, 0])
+        assert q is not None
+        path.append(command(q))
+    simulator, context = start(world, q=path[0][:7], block_poses={"red": block_pose_on_table(config.scene, x, y)})
+    before = world.block_poses(context)["red"]
+    assert follow_path(world, simulator, np.array(path[1:]))
+    after = world.block_poses(context)["red"]
+    moved = np.linalg.norm(after.translation() - before.translation())
+    tilt = np.degrees(np.arccos(np.clip(after.rotation().matrix()[2, 2], -1.0, 1.0)))
+    assert moved > 0.02 or tilt > 20.0, f"moved {moved:.3f} m, tilted {tilt:.0f} deg"
+    log = world.contact_monitor.log(world.contact_monitor.GetMyContextFromRoot(context))
+    assert log.hand_touched("red", HAND_BODIES)
+    assert world.port("reflex_active").Eval(context)[0] == 0.0
+    assert world.port("proprioception").Eval(context)[7] > 95.0
+
+
+def test_contact_monitor_is_silent_when_nothing_touches(dynamic_config):
+    world = build_world(dynamic_config)
+    simulator, context = start(world, block_poses={"red": block_pose_on_table(dynamic_config.scene, 0.9, -0.2)})
+    simulator.AdvanceTo(0.5)
+    log = world.contact_monitor.log(world.contact_monitor.GetMyContextFromRoot(context))
+    assert not log.touched_by
+    assert world.port("reflex_active").Eval(context)[0] == 0.0
