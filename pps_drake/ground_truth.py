@@ -21,6 +21,7 @@ from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 from pydrake.systems.framework import LeafSystem
 
+from pps_drake.camera import camera_intrinsics, camera_pose
 from pps_drake.config import WorldConfig
 from pps_drake.models import GRIPPER_BASE_FRAME, PALM_FRAME, SceneModels, add_scene, robot_joints
 from pps_drake.palmar import fingers_from_aperture
@@ -30,7 +31,6 @@ class GroundTruth:
     """Kinematics, projection and collision checks of the robot and table, from Drake's own model."""
 
     def __init__(self, config: WorldConfig, edge_step_size: float = 0.05, padding: float = 0.0):
-        from pps_drake.world import camera_intrinsics, camera_pose  # camera geometry is shared with the world
         config.validate()
         self.config = config
         builder = RobotDiagramBuilder(time_step=0.0)

@@ -17,54 +17,21 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams, SceneGraph, SceneGraphConfig
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multiplexer
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
-from pydrake.systems.sensors import CameraConfig, RgbdSensor
-from pydrake.common.schema import Transform
+from pydrake.systems.sensors import RgbdSensor
 
 from pps_drake.agent import Agent
-from pps_drake.config import CameraSettings, WorldConfig
+from pps_drake.camera import RENDERER, camera_config, camera_pose
+from pps_drake.config import WorldConfig
 from pps_drake.ground_truth import ContactMonitor
 from pps_drake.models import PALM_FRAME, SceneModels, add_scene, robot_joints
 from pps_drake.palmar import PalmarBeamSensor, PalmarReflex, fingers_from_aperture, proprioception_matrix
-
-RENDERER = "vtk"
-
-
-# ---- the camera -------------------------------------------------------------------------------------
-def camera_pose(settings: CameraSettings) -> RigidTransform:
-    """X_WC of a camera at `position` looking at `look_at` (Drake's camera frame: +z forward, +y down)."""
-    position, target = np.asarray(settings.position, float), np.asarray(settings.look_at, float)
-    z = target - position
-    z /= np.linalg.norm(z)
-    x = np.cross(z, [0.0, 0.0, 1.0])
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    return RigidTransform(RotationMatrix(np.column_stack([x, y, z])), position)
-
-
-def camera_config(settings: CameraSettings) -> CameraConfig:
-    """Drake's CameraConfig for the settings: colour, depth (metres) and label images."""
-    config = CameraConfig(width=settings.width, height=settings.height, renderer_name=RENDERER,
-                          clipping_near=0.05, clipping_far=20.0, z_near=settings.z_near, z_far=settings.z_far,
-                          rgb=True, depth=True, label=True, name="camera",
-                          background=CameraConfig().background)
-    config.focal = CameraConfig.FovDegrees(y=settings.fov_y_degrees)
-    config.X_PB = Transform(camera_pose(settings))
-    return config
-
-
-def camera_intrinsics(settings: CameraSettings):
-    """(fx, fy, cx, cy) in pixels, as Drake's renderer uses them (pixel centres at integer indices)."""
-    color_camera, _ = camera_config(settings).MakeCameras()
-    k = color_camera.core().intrinsics()
-    return k.focal_x(), k.focal_y(), k.center_x(), k.center_y()
-
 
 # ---- systems of the kinematic mode ------------------------------------------------------------------
 class KinematicPlacement(LeafSystem):
@@ -113,18 +80,25 @@ class World:
 
     def create_context(self, q: np.ndarray | None = None, aperture: float | None = None,
                        block_poses: dict[str, RigidTransform] | None = None) -> Context:
-        """A fresh context with the robot at q (default home), the agent holding it, blocks posed.
+        """A fresh context, `reset` to the robot at q (default home) and the blocks posed.
 
-        Contexts are costly to make (each clones the renderer): reuse one, moving the robot with `place`.
+        Contexts are costly to make (each clones the renderer): reuse one with `reset` or `place`.
         """
         context = self.diagram.CreateDefaultContext()
+        self.reset(context, q, aperture, block_poses)
+        return context
+
+    def reset(self, context: Context, q: np.ndarray | None = None, aperture: float | None = None,
+              block_poses: dict[str, RigidTransform] | None = None) -> None:
+        """Start a trial: the robot placed, the blocks posed (if given), the contact log cleared."""
         self.place(context, q, aperture)
         if block_poses:
             self.set_block_poses(context, block_poses)
-        return context
+        if self.contact_monitor is not None:
+            self.contact_monitor.reset(self.contact_monitor.GetMyMutableContextFromRoot(context))
 
     def place(self, context: Context, q: np.ndarray | None = None, aperture: float | None = None) -> None:
-        """Put the robot at q (7,) and aperture, with the agent holding that command and no path."""
+        """Put the robot at q (7,) and aperture, at rest, with the agent holding that command and no path."""
         q = np.asarray(self.config.home_q if q is None else q, float)
         aperture = self.config.home_aperture if aperture is None else float(aperture)
         self.agent.reset(self.agent.GetMyMutableContextFromRoot(context), np.concatenate([q, [aperture]]))
@@ -133,8 +107,10 @@ class World:
             plant_context = self.plant.GetMyMutableContextFromRoot(context)
             positions = np.concatenate([q, fingers_from_aperture(aperture)])
             for joint, value in zip(robot_joints(self.plant, self.models.robot), positions):
-                joint.set_translation(plant_context, value) if joint.type_name() == "prismatic" \
-                    else joint.set_angle(plant_context, value)
+                if joint.type_name() == "prismatic":
+                    joint.set_translation(plant_context, value)
+                else:
+                    joint.set_angle(plant_context, value)
             self.plant.SetVelocities(plant_context, self.models.robot, np.zeros(9))
 
     def set_block_poses(self, context: Context, poses: dict[str, RigidTransform]) -> None:
