@@ -7,6 +7,8 @@ import json
 import logging
 import os
 import sys
+import time
+from pathlib import Path
 
 
 def _scene(args) -> int:
@@ -16,6 +18,77 @@ def _scene(args) -> int:
     print(f"wrote {args.out}/rgb.png, depth.png, label.png, scene.json, config.yaml")
     print(json.dumps({k: scene[k] for k in ("home_q", "palm_uv_depth")}))
     return 0
+
+
+def _graph_paths(out: Path) -> dict:
+    return {"summary": out.with_name(out.stem + ".summary.json"), "config": out.with_name(out.stem + ".config.yaml"),
+            "fig3a": out.with_name(out.stem + ".fig3a.png"), "fig3b": out.with_name(out.stem + ".fig3b.png")}
+
+
+def side_by_side(summary: dict) -> str:
+    """Our Experiment 1 counts beside the paper's."""
+    from pps_drake.paper import EXPERIMENT_1
+    rows = ["nodes", "chain_edges", "chain_edges_shorter_than_mean", "heuristic_edges_added", "total_edges",
+            "complete_graph_fraction", "mean_chain_edge_length"]
+    lines = [f"{'Experiment 1':34s} {'ours':>12s} {'paper':>12s}"]
+    for key in rows:
+        ours, theirs = summary.get(key), EXPERIMENT_1.get(key)
+        fmt = (lambda x: "n/a" if x is None else f"{x:.4f}" if isinstance(x, float) else f"{x:,}")
+        lines.append(f"{key:34s} {fmt(ours):>12s} {fmt(theirs):>12s}")
+    lines.append(f"{'rejections':34s} {json.dumps(summary.get('rejections', {}))}")
+    return "\n".join(lines)
+
+
+class _Progress:
+    """A one-line progress bar on stderr."""
+
+    def __init__(self, label: str):
+        self.label, self.start = label, time.perf_counter()
+
+    def __call__(self, done: int, total: int) -> None:
+        width = 30
+        filled = int(width * done / max(total, 1))
+        elapsed = time.perf_counter() - self.start
+        print(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} nodes, {elapsed:.0f} s",
+              end="" if done < total else "\n", file=sys.stderr, flush=True)
+
+
+def _babble(args) -> int:
+    import dataclasses
+    from pps_drake.babble import babble
+    from pps_drake.config import dump_config, load_run_config
+    from pps_drake.fileio import write_atomic, write_json
+    from pps_drake.figures import figure_3a, figure_3b
+    from pps_drake.ground_truth import GroundTruth
+    config = load_run_config(args.config)
+    overrides = {k: v for k, v in (("nodes", args.nodes),) if v is not None}
+    config = dataclasses.replace(config, seed=config.seed if args.seed is None else args.seed,
+                                 babble=dataclasses.replace(config.babble, **overrides)).validate()
+    out = Path(args.out)
+    paths = _graph_paths(out)
+    write_atomic(paths["config"], dump_config(config))
+    graph = babble(config, out, progress_callback=_Progress("babbling"))
+    summary = graph.summary()
+    write_json(paths["summary"], summary)
+    if not args.no_figures:
+        figure_3a(graph, paths["fig3a"])
+        figure_3b(graph, GroundTruth(config.world), paths["fig3b"])
+    print(side_by_side(summary))
+    print(f"wrote {out} and {', '.join(str(p) for k, p in paths.items() if k != 'fig3a' or not args.no_figures)}")
+    return 0
+
+
+def _graph_info(args) -> int:
+    from pps_drake.graph import PPSGraph
+    print(side_by_side(PPSGraph.load(args.file).summary()))
+    return 0
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"must be an integer of at least 2, not {text}")
+    return value
 
 
 def _seed(text: str) -> int:
@@ -36,6 +109,22 @@ def make_parser() -> argparse.ArgumentParser:
     scene.add_argument("--config", default=None, help="a WorldConfig YAML file (defaults otherwise)")
     scene.add_argument("--seed", type=_seed, default=0, help="seed of the block placement (default 0)")
     scene.set_defaults(run=_scene)
+
+    babble = sub.add_parser("babble", help="Experiment 1: build the PPS graph by motor babbling",
+                            description="Build the PPS graph by motor babbling (paper section 3.2) and write it "
+                                        "with a .summary.json, the .config.yaml used, and figures like Fig. 3. "
+                                        "An interrupted run resumes from its checkpoint.")
+    babble.add_argument("--nodes", type=_positive, default=None, help="number of nodes N (default 3000)")
+    babble.add_argument("--seed", type=_seed, default=None, help="seed (default 0, or the config's)")
+    babble.add_argument("--out", required=True, help="graph file to write, e.g. runs/graph.npz")
+    babble.add_argument("--config", default=None, help="a RunConfig YAML file (defaults otherwise)")
+    babble.add_argument("--no-figures", action="store_true", help="skip the Fig. 3 plots")
+    babble.set_defaults(run=_babble)
+
+    info = sub.add_parser("graph-info", help="print the Experiment 1 summary of a saved graph",
+                          description="Print a saved PPS graph's Experiment 1 counts beside the paper's.")
+    info.add_argument("file", help="a graph file written by `pps-drake babble`")
+    info.set_defaults(run=_graph_info)
     return parser
 
 

@@ -79,6 +79,30 @@ class ReflexSettings:
 
 
 @dataclass
+class PerceptionSettings:
+    """How the agent segments its percepts (OpenCV HSV units: hue 0-179, saturation and value 0-255)."""
+    self_model_frames: int = 40  # babbling frames from which the agent learns its own colours
+    change_threshold: int = 40  # colour change (max over channels) that counts as motion
+    self_ratio: float = 0.5  # a colour bin is "self" when at least this share of its pixels moved
+    palm_hue: list[int] = field(default_factory=lambda: [20, 40])  # the yellow marker (paper Fig. 2)
+    palm_min_saturation: int = 80
+    palm_min_value: int = 40  # shaded yellow stays yellow; the table (hue ~14) stays out
+    hand_radius_factor: float = 2.5  # hand = self pixels within this many palm radii of the palm
+    min_palm_pixels: int = 3
+    min_object_pixels: int = 6
+
+
+@dataclass
+class BabbleSettings:
+    """Experiment 1: the PPS graph from motor babbling (paper section 3.2)."""
+    nodes: int = 3000
+    sigma_fraction: float = 0.1  # eq. 9: sigma_k = 0.1 * range(q^k)
+    view_margin_px: float = 2.0  # the palm point must project this far inside the image
+    max_proposals_per_node: int = 10000
+    checkpoint_every: int = 250  # nodes between checkpoints
+
+
+@dataclass
 class WorldConfig:
     mode: str = "kinematic"  # "kinematic" (no dynamics) or "dynamic" (contact physics)
     home_q: list[float] = field(default_factory=lambda: list(HOME_Q))
@@ -127,18 +151,51 @@ def _check_len(name: str, value, n: int) -> None:
            f"{name} must hold {n} finite numbers, not {list(value)!r}")
 
 
+@dataclass
+class RunConfig:
+    """One run of the experiments: the seed, the world, and the settings of each stage."""
+    seed: int = 0
+    world: WorldConfig = field(default_factory=WorldConfig)
+    perception: PerceptionSettings = field(default_factory=PerceptionSettings)
+    babble: BabbleSettings = field(default_factory=BabbleSettings)
+
+    def validate(self) -> "RunConfig":
+        _check(isinstance(self.seed, int) and self.seed >= 0, f"seed must be a non-negative integer, not {self.seed}")
+        self.world.validate()
+        p = self.perception
+        _check(p.self_model_frames >= 2, "perception.self_model_frames must be at least 2")
+        _check(0.0 < p.self_ratio < 1.0, f"perception.self_ratio must be within (0, 1), not {p.self_ratio}")
+        _check(len(p.palm_hue) == 2 and 0 <= p.palm_hue[0] <= p.palm_hue[1] <= 179,
+               f"perception.palm_hue must be [low, high] within 0..179, not {p.palm_hue}")
+        _check(p.hand_radius_factor > 0, "perception.hand_radius_factor must be positive")
+        b = self.babble
+        _check(2 <= b.nodes <= 100000, f"babble.nodes must be within 2..100000, not {b.nodes}")
+        _check(0.0 < b.sigma_fraction <= 1.0, f"babble.sigma_fraction must be within (0, 1], not {b.sigma_fraction}")
+        _check(b.checkpoint_every >= 1 and b.max_proposals_per_node >= 1,
+               "babble.checkpoint_every and max_proposals_per_node must be at least 1")
+        return self
+
+
+def _load(schema, path, defaults):
+    if path is None:
+        return defaults
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"config file not found: {p}")
+    try:
+        return yaml_load_typed(schema=schema, filename=str(p), defaults=defaults)
+    except Exception as e:  # Drake's YAML errors are long; keep the first line
+        raise ConfigError(f"config file {p} is not a valid {schema.__name__}: {str(e).splitlines()[0]}") from None
+
+
 def load_world_config(path: str | Path | None = None, **overrides) -> WorldConfig:
     """Defaults, then the YAML file at `path` (if any), then keyword overrides of top-level fields."""
-    config = WorldConfig()
-    if path is not None:
-        p = Path(path)
-        if not p.is_file():
-            raise ConfigError(f"config file not found: {p}")
-        try:
-            config = yaml_load_typed(schema=WorldConfig, filename=str(p), defaults=config)
-        except Exception as e:  # Drake's YAML errors are long; keep the first line
-            raise ConfigError(f"config file {p} is not a valid WorldConfig: {str(e).splitlines()[0]}") from None
-    return dataclasses.replace(config, **overrides).validate()
+    return dataclasses.replace(_load(WorldConfig, path, WorldConfig()), **overrides).validate()
+
+
+def load_run_config(path: str | Path | None = None, **overrides) -> RunConfig:
+    """Defaults, then the YAML file at `path` (if any), then keyword overrides of top-level fields."""
+    return dataclasses.replace(_load(RunConfig, path, RunConfig()), **overrides).validate()
 
 
 def dump_config(config) -> str:

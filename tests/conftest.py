@@ -50,3 +50,13 @@ def random_valid_configurations(truth, n, seed, start=None, margin_px=2.0):
         q = candidate
         out.append(q)
     return np.array(out)
+
+
+@pytest.fixture(scope="session")
+def small_graph(tmp_path_factory):
+    """A 120-node PPS graph babbled once for the session (a few seconds)."""
+    from pps_drake.babble import babble
+    from pps_drake.config import BabbleSettings, RunConfig
+    path = tmp_path_factory.mktemp("graph") / "graph.npz"
+    config = RunConfig(seed=7, babble=BabbleSettings(nodes=120, checkpoint_every=50))
+    return babble(config, path), path, config

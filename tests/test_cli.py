@@ -65,3 +65,27 @@ def test_out_of_range_config_value_is_one_line(tmp_path):
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [result.stderr.strip()]
     assert "fov_y_degrees" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_babble_writes_the_graph_summary_config_and_figures(tmp_path):
+    out = tmp_path / "graph.npz"
+    assert main(["babble", "--nodes", "60", "--seed", "2", "--out", str(out)]) == 0
+    summary = json.loads((tmp_path / "graph.summary.json").read_text())
+    assert set(summary) >= {"nodes", "chain_edges", "chain_edges_shorter_than_mean", "heuristic_edges_added",
+                            "total_edges", "mean_chain_edge_length", "complete_graph_fraction", "rejections",
+                            "wall_seconds"}
+    assert summary["nodes"] == 60 and summary["chain_edges"] == 59
+    assert set(summary["rejections"]) == {"joint_limit", "out_of_view", "configuration_collides", "motion_collides"}
+    assert "seed: 2" in (tmp_path / "graph.config.yaml").read_text()
+    assert (tmp_path / "graph.fig3a.png").stat().st_size > 0 and (tmp_path / "graph.fig3b.png").stat().st_size > 0
+    info = run("graph-info", str(out))
+    assert info.returncode == 0 and "heuristic_edges_added" in info.stdout and "108,718" in info.stdout
+
+
+def test_graph_info_on_a_bad_file_is_one_line(tmp_path):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"PK\x03\x04 truncated")
+    for path, words in ((tmp_path / "missing.npz", "not found"), (bad, "truncated or corrupt")):
+        result = run("graph-info", str(path))
+        assert result.returncode == 2 and words in result.stderr
+        assert result.stderr.strip().count("\n") == 0 and "Traceback" not in result.stderr

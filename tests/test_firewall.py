@@ -4,7 +4,9 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "pps_drake"
 # Modules that set up or score experiments may ask Drake for the truth; nothing else may.
-ALLOWED = {"ground_truth", "world", "placement", "snapshot", "cli", "pipeline"}
+# babble: the rejection sampler is the paper's "manufacturer-provided" safety model, used for nothing else;
+# figures: the ground-truth figures (labelled so).
+ALLOWED = {"ground_truth", "world", "placement", "snapshot", "cli", "pipeline", "babble", "figures"}
 
 
 def imported_modules(path: Path) -> set[str]:

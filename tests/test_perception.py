@@ -1,0 +1,95 @@
+"""The agent's perception, checked against the renderer's label image (which the agent never sees)."""
+import numpy as np
+import pytest
+
+from pps_drake.config import PerceptionSettings, SceneSettings, WorldConfig
+from pps_drake.ground_truth import GroundTruth
+from pps_drake.perception import (SelfColorModel, iou, major_axis, pack_masks, perceive_hand, perceive_objects,
+                                  unpack_masks)
+from pps_drake.placement import sample_unoccluded_placements, visual_label
+from pps_drake.world import build_world
+from conftest import random_valid_configurations
+
+
+def body_labels(world, instance, skip=("torso", "pedestal", "base")):
+    inspector = world.scene_graph.model_inspector()
+    return {int(inspector.GetPerceptionProperties(g).GetProperty("label", "id"))
+            for b in world.plant.GetBodyIndices(instance) if world.plant.get_body(b).name() not in skip
+            for g in world.plant.GetVisualGeometriesForBody(world.plant.get_body(b))}
+
+
+@pytest.fixture(scope="module")
+def frames(kinematic_world, truth):
+    world = kinematic_world
+    context = world.create_context()
+    out = []
+    for q in random_valid_configurations(truth, 80, seed=21):
+        world.place(context, q)
+        out.append((q, np.array(world.port("color_image").Eval(context).data[:, :, :3]),
+                    np.array(world.port("depth_image").Eval(context).data[:, :, 0]),
+                    np.array(world.port("label_image").Eval(context).data[:, :, 0])))
+    return out
+
+
+@pytest.fixture(scope="module")
+def model(frames):
+    return SelfColorModel.learn([f[1] for f in frames[:40]], PerceptionSettings())
+
+
+def test_self_segmentation_learned_from_motion_matches_the_robots_pixels(kinematic_world, frames, model):
+    robot = body_labels(kinematic_world, kinematic_world.models.robot) | body_labels(kinematic_world,
+                                                                                      kinematic_world.models.marker)
+    scores = [iou(model.self_mask(rgb), np.isin(labels, list(robot))) for _, rgb, _, labels in frames[40:]]
+    assert np.median(scores) > 0.95
+
+
+def test_palm_mask_and_centre_match_the_marker(kinematic_world, truth, frames, model):
+    marker = visual_label(kinematic_world, kinematic_world.plant.GetBodyByName("palm_marker"))
+    scores, errors = [], []
+    for q, rgb, depth, labels in frames:
+        hand = perceive_hand(rgb, depth, model, PerceptionSettings())
+        truth_mask = labels == marker
+        if truth_mask.sum() >= 10:
+            scores.append(iou(hand.palm_mask, truth_mask))
+        if hand.palm_seen:
+            errors.append(np.hypot(*(hand.palm_center[:2] - truth.palm_uv_depth(q)[:2])))
+            assert np.all(hand.hand_mask[hand.palm_mask])  # the hand includes the palm
+            assert hand.hand_mask.sum() > hand.palm_mask.sum()  # ... and the fingers near it
+            assert hand.palm_depth_range[0] <= hand.palm_center[2] <= hand.palm_depth_range[1]
+    assert np.median(scores) > 0.85
+    assert np.median(errors) < 2.0
+
+
+def test_blocks_are_found_by_their_novel_colours(truth, model):
+    config = WorldConfig(scene=SceneSettings(blocks=["red", "green", "blue"]))
+    world = build_world(config)
+    poses = sample_unoccluded_placements(world, GroundTruth(config), np.random.default_rng(3))
+    context = world.create_context(block_poses=poses)
+    rgb = np.array(world.port("color_image").Eval(context).data[:, :, :3])
+    depth = np.array(world.port("depth_image").Eval(context).data[:, :, 0])
+    labels = np.array(world.port("label_image").Eval(context).data[:, :, 0])
+    objects = perceive_objects(rgb, depth, model, PerceptionSettings())
+    assert len(objects) == 3
+    for color in ("red", "green", "blue"):
+        truth_mask = labels == visual_label(world, world.plant.GetBodyByName(f"{color}_block"))
+        best = max(objects, key=lambda o: iou(o.mask, truth_mask))
+        assert iou(best.mask, truth_mask) > 0.8
+        assert np.all(np.isfinite(best.center)) and best.depth_range[0] <= best.center[2] <= best.depth_range[1]
+
+
+def test_iou_and_major_axis():
+    a = np.zeros((10, 10), bool)
+    a[2:6, 2:4] = True
+    b = np.zeros_like(a)
+    b[4:8, 2:4] = True
+    assert iou(a, b) == pytest.approx(4 / 12)
+    assert iou(a, a) == 1.0 and iou(a, np.zeros_like(a)) == 0.0
+    assert abs(major_axis(a)[1]) == pytest.approx(1.0)  # the long side runs down the rows (v)
+
+
+def test_masks_pack_to_2400_bytes_and_back():
+    rng = np.random.default_rng(0)
+    masks = rng.random((5, 120, 160)) > 0.7
+    packed = pack_masks(masks)
+    assert packed.shape == (5, 2400) and packed.dtype == np.uint8
+    assert np.array_equal(unpack_masks(packed, (120, 160)), masks)
