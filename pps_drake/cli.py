@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 import os
 import sys
 import time
@@ -130,7 +129,8 @@ def make_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = make_parser().parse_args(argv)
-    logging.getLogger("drake").setLevel(logging.WARNING)  # Drake's INFO lines are not for users
+    from pydrake.common import set_log_level
+    set_log_level("warn")  # Drake's INFO lines (e.g. about its collision checker's contexts) are not for users
     try:
         return args.run(args)
     except KeyboardInterrupt:

@@ -18,7 +18,7 @@ def figure_3a(graph: PPSGraph, path) -> None:
     ax.imshow(graph.home_rgb)
     points = ax.scatter(u, v, c=d, s=2 + 14 * near, cmap="jet_r", alpha=0.8, linewidths=0)
     fig.colorbar(points, ax=ax, label="palm depth d (m)")
-    ax.set_title(f"PPS graph: palm centres of {seen.sum()} of {graph.n_nodes} nodes (agent's percepts)")
+    ax.set_title(f"palm centres c^p of {seen.sum()} of {graph.n_nodes} nodes (agent's percepts)")
     ax.set_xlim(-0.5, graph.image_shape[1] - 0.5)
     ax.set_ylim(graph.image_shape[0] - 0.5, -0.5)
     fig.tight_layout()
