@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import sys
 import time
@@ -129,8 +130,10 @@ def make_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = make_parser().parse_args(argv)
-    from pydrake.common import set_log_level
-    set_log_level("warn")  # Drake's INFO lines (e.g. about its collision checker's contexts) are not for users
+    # Drake's INFO lines (e.g. about its collision checker's contexts) are not for users. pydrake sets up
+    # its logger on first import and passes this level on to Drake's own; so import it first.
+    import pydrake.common  # noqa: F401
+    logging.getLogger("drake").setLevel(logging.WARNING)
     try:
         return args.run(args)
     except KeyboardInterrupt:
