@@ -103,6 +103,22 @@ class BabbleSettings:
 
 
 @dataclass
+class ReachSettings:
+    """Experiments 2-7: learning a reliable reach (paper section 4)."""
+    trials: int = 40  # single-block placements for Exps 3, 5, 6, 7
+    exp2_blocks: list[str] = field(default_factory=lambda: ["red", "green", "blue"])
+    exp2_min_bumps: int = 20  # stop exploring when the smaller IOU cluster holds this many
+    exp2_max_trajectories: int = 300
+    target_block: str = "red"  # the single block of the evaluations
+    apparent_change_iou: float = 0.9  # a mask this unlike its initial self at a node sends the arm home
+    moved_threshold_m: float = 0.005  # ground truth: a block counts as moved beyond this (or 5 degrees)
+    # The agent's centre c = (u, v, s * depth): s converts metres to pixel-equivalent units. 0 means
+    # "derive it": the camera's focal length over the graph's median palm depth.
+    depth_scale_px_per_m: float = 0.0
+    distance_thresholds: list[float] = field(default_factory=lambda: [4.0, 8.0, 12.0, 16.0, 24.0, 32.0])
+
+
+@dataclass
 class WorldConfig:
     mode: str = "kinematic"  # "kinematic" (no dynamics) or "dynamic" (contact physics)
     home_q: list[float] = field(default_factory=lambda: list(HOME_Q))
@@ -158,6 +174,7 @@ class RunConfig:
     world: WorldConfig = field(default_factory=WorldConfig)
     perception: PerceptionSettings = field(default_factory=PerceptionSettings)
     babble: BabbleSettings = field(default_factory=BabbleSettings)
+    reach: ReachSettings = field(default_factory=ReachSettings)
 
     def validate(self) -> "RunConfig":
         _check(isinstance(self.seed, int) and self.seed >= 0, f"seed must be a non-negative integer, not {self.seed}")
@@ -173,6 +190,13 @@ class RunConfig:
         _check(0.0 < b.sigma_fraction <= 1.0, f"babble.sigma_fraction must be within (0, 1], not {b.sigma_fraction}")
         _check(b.checkpoint_every >= 1 and b.max_proposals_per_node >= 1,
                "babble.checkpoint_every and max_proposals_per_node must be at least 1")
+        r = self.reach
+        _check(1 <= r.trials <= 10000, f"reach.trials must be within 1..10000, not {r.trials}")
+        _check(r.exp2_min_bumps >= 1 and r.exp2_max_trajectories >= 1, "reach.exp2_* counts must be at least 1")
+        for c in r.exp2_blocks + [r.target_block]:
+            _check(c in BLOCK_COLORS, f"unknown block colour {c!r}; choose from {', '.join(BLOCK_COLORS)}")
+        _check(0.0 < r.apparent_change_iou < 1.0, "reach.apparent_change_iou must be within (0, 1)")
+        _check(r.depth_scale_px_per_m >= 0.0, "reach.depth_scale_px_per_m must be >= 0 (0: derive it)")
         return self
 
 

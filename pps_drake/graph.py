@@ -157,6 +157,8 @@ class PPSGraph:
         range [min of both minima, max of both maxima] (section 4.1.1)."""
         mask = convex_hull_mask(self.hand_mask(i) | self.hand_mask(j))
         ranges = self.hand_depth_range[[i, j]]
+        if np.isnan(ranges).all():  # the hand was seen at neither end
+            return mask, np.array([np.nan, np.nan])
         return mask, np.array([np.nanmin(ranges[:, 0]), np.nanmax(ranges[:, 1])])
 
     def intersecting_nodes(self, mask: np.ndarray, depth_range: np.ndarray, kind: str = "palm") -> dict:

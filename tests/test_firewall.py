@@ -5,8 +5,9 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "pps_drake"
 # Modules that set up or score experiments may ask Drake for the truth; nothing else may.
 # babble: the rejection sampler is the paper's "manufacturer-provided" safety model, used for nothing else;
-# figures: the ground-truth figures (labelled so).
-ALLOWED = {"ground_truth", "world", "placement", "snapshot", "cli", "pipeline", "babble", "figures"}
+# figures: the ground-truth figures (labelled so); trials: the experimenter, who places blocks, runs the
+# world and scores with ground truth (the agent's choices in it come from reach.py).
+ALLOWED = {"ground_truth", "world", "placement", "snapshot", "cli", "pipeline", "babble", "figures", "trials"}
 
 
 def imported_modules(path: Path) -> set[str]:

@@ -1,0 +1,258 @@
+"""Running the reach experiments in the dynamic world: the experimenter's side of Experiments 2-7.
+
+The experimenter places the blocks (seeded, unoccluded, in view), lets the agent act, and records
+Drake's ground truth (contacts, block poses) beside each trial for scoring (Fig. 7's criterion r). The
+agent's side (what it perceives, which node it picks, what it learns) is `perception.py` and `reach.py`,
+and it sees only its own percepts.
+"""
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from pps_drake.config import RunConfig, dump_config
+from pps_drake.errors import PpsError
+from pps_drake.fileio import write_json
+from pps_drake.graph import PPSGraph
+from pps_drake.ground_truth import GroundTruth
+from pps_drake.jacobian import jacobian_step, local_jacobian, scaled_centers
+from pps_drake.models import HAND_BODIES
+from pps_drake.perception import iou, object_mask_by_hue, pack_masks, perceive_objects, unpack_masks
+from pps_drake.placement import sample_unoccluded_placements
+from pps_drake import reach
+from pps_drake.world import build_world, follow_path
+
+CHECKPOINT_SCHEMA = "pps_drake.reach-checkpoint/1"
+
+
+class ReachWorld:
+    """The dynamic world with the given blocks, in which the agent runs graph trajectories."""
+
+    def __init__(self, config: RunConfig, graph: PPSGraph, blocks: list[str], reflex: bool = False):
+        scene = dataclasses.replace(config.world.scene, blocks=list(blocks), palm_marker=False)
+        self.config = dataclasses.replace(config.world, mode="dynamic", scene=scene,
+                                          reflex=dataclasses.replace(config.world.reflex, enabled=reflex))
+        self.frames = []
+        self.world = build_world(self.config, on_percept=self.frames.append)
+        self.truth = GroundTruth(self.config)
+        self.simulator = Simulator(self.world.diagram)
+        self.context = self.simulator.get_mutable_context()
+        self.graph = graph
+        self.perception = config.perception
+        self.settings = config.reach
+        self.scale = reach.depth_scale(graph, self.truth.fx, config.reach.depth_scale_px_per_m)
+
+    def place_blocks(self, rng: np.random.Generator, colors: list[str] | None = None) -> dict:
+        return sample_unoccluded_placements(self.world, self.truth, rng, colors)
+
+    def _go(self, q: np.ndarray, aperture: float = 100.0):
+        """Move to one configuration and return the percept taken there."""
+        self.frames.clear()
+        if not follow_path(self.world, self.simulator, np.concatenate([q, [aperture]])[None]):
+            raise PpsError("the agent did not reach a waypoint in time")
+        return self.frames[-1]
+
+    def trial(self, poses: dict, choose: Callable, aperture: float = 100.0) -> dict:
+        """One trajectory: perceive at home, let `choose(objects)` pick (n_f, q_f*, info), go, return home.
+
+        At each node the agent compares every object's mask with its initial one; an apparent change (IOU
+        under `apparent_change_iou`) or arriving at the end sends it straight home along the path. If home
+        does not confirm the change (an occlusion), the trajectory runs again, past that node.
+        """
+        graph, world = self.graph, self.world
+        home_q = graph.q[graph.home]
+        world.reset(self.context, home_q, aperture, poses)
+        self.context.SetTime(0.0)
+        self.simulator.Initialize()
+        start = self._go(home_q, aperture)
+        objects = perceive_objects(start.rgb, start.depth, graph.self_model, self.perception)
+        hues = [o.hue for o in objects]
+        initial = [o.mask for o in objects]
+        n_f, q_final, info = choose(objects)
+        path = graph.shortest_path(graph.home, n_f) if n_f != graph.home else [graph.home]
+        waypoints = [graph.q[n] for n in path[1:]]
+        if q_final is not None:
+            waypoints = (waypoints[:-1] if waypoints else []) + [np.asarray(q_final, float)]
+        last = len(waypoints)
+        skip, occlusions, stop, triggered = 0, 0, 0, None
+        while True:
+            stop, triggered = last, None
+            for k, q in enumerate(waypoints, start=1):
+                percept = self._go(q, aperture)
+                if k <= skip:
+                    continue
+                current = [object_mask_by_hue(percept.rgb, graph.self_model, h) for h in hues]
+                if any(iou(a, b) < self.settings.apparent_change_iou for a, b in zip(initial, current)):
+                    stop, triggered = k, k
+                    break
+            back = [graph.q[n] for n in path[:stop]][::-1] if last else [home_q]
+            for q in back:
+                final_percept = self._go(q, aperture)
+            final = [object_mask_by_hue(final_percept.rgb, graph.self_model, h) for h in hues]
+            ious = [iou(a, b) for a, b in zip(initial, final)]
+            confirmed = any(v < self.settings.apparent_change_iou for v in ious)
+            if triggered is not None and triggered < last and not confirmed and occlusions < last:
+                occlusions += 1
+                skip = triggered
+                continue
+            break
+        return self._record(poses, objects, path, n_f, q_final, info, last, stop, triggered, occlusions, ious)
+
+    def _record(self, poses, objects, path, n_f, q_final, info, last, stop, triggered, occlusions, ious) -> dict:
+        monitor = self.world.contact_monitor
+        log = monitor.log(monitor.GetMyContextFromRoot(self.context))
+        after = self.world.block_poses(self.context)
+        truth = {}
+        for color, before in poses.items():
+            moved_m = float(np.linalg.norm(after[color].translation() - before.translation()))
+            tilt = float(np.degrees(np.arccos(np.clip(after[color].rotation().matrix()[2, 2], -1.0, 1.0))))
+            truth[color] = {"robot_contact": bool(log.touched_by.get(color)),
+                            "hand_contact": log.hand_touched(color, HAND_BODIES),
+                            "touched_by": sorted(log.touched_by.get(color, set())), "moved_m": moved_m,
+                            "tilt_deg": tilt,
+                            "moved": moved_m > self.settings.moved_threshold_m or tilt > 5.0}
+        return {"placement": {c: X.translation().tolist() for c, X in poses.items()}, "path": path, "n_f": int(n_f),
+                "q_f_star": None if q_final is None else np.asarray(q_final).tolist(), "info": info,
+                "n_waypoints": last, "executed_path": path[: stop + 1], "stop_index": stop,
+                "change_seen_at": triggered, "occlusion_reruns": occlusions,
+                "object_hues": [o.hue for o in objects], "ious": ious,
+                "object_masks": [pack_masks(o.mask[None])[0].tolist() for o in objects],
+                "objects": [{"mask_pixels": int(o.mask.sum()), "depth_range": o.depth_range.tolist(),
+                             "center": o.center.tolist(), "axis": o.axis.tolist()} for o in objects],
+                "ground_truth": truth, "sim_time": self.context.get_time()}
+
+
+# ---- the experiments --------------------------------------------------------------------------------------
+def exp2_observations(graph: PPSGraph, trajectories: list[dict], boundary: float, scale: float) -> list[dict]:
+    """Per trajectory and object: the intersection cells of the final percepts, the centre distances,
+    and whether the IOU fell in the bump cluster (the data of Exp. 4 and Fig. 5)."""
+    out = []
+    centers = scaled_centers(graph.palm_center, scale)
+    for t in trajectories:
+        final = t["executed_path"][-1]
+        for k, value in enumerate(t["ious"]):
+            target = t["objects"][k]
+            mask = unpack_masks(np.array(t["object_masks"][k], np.uint8), graph.image_shape)[0]
+            target_center = scaled_centers(np.array(target["center"]), scale)
+            distances = {f: (float(d[0]) if np.isfinite(d[0]) else None)
+                         for f, d in reach.feature_distances(centers[final], target_center).items()}
+            out.append({"cells": reach.intersection_cells(graph, t["executed_path"], mask, target["depth_range"]),
+                        "distances": distances, "bump": bool(value < boundary)})
+    return out
+
+
+class ReachExperiments:
+    """Experiments 2-7 in order, each trial checkpointed in DIR/reach.checkpoint.json."""
+
+    def __init__(self, config: RunConfig, graph: PPSGraph, out_dir: str | Path,
+                 progress: Callable[[str, int, int], None] | None = None):
+        self.config, self.graph, self.out = config, graph, Path(out_dir)
+        self.settings = config.reach
+        self.progress = progress or (lambda *a: None)
+        self.checkpoint = self.out / "reach.checkpoint.json"
+        self.fingerprint = dump_config(config) + f"graph nodes {graph.n_nodes} edges {len(graph.edges)} " \
+                                                 f"q-sum {graph.q.sum():.12g}"
+        self.records = {"exp2": [], "exp3": [], "exp5": [], "exp6": [], "exp7": []}
+        if self.checkpoint.exists():
+            saved = json.loads(self.checkpoint.read_text())
+            if saved.get("schema") != CHECKPOINT_SCHEMA or saved.get("fingerprint") != self.fingerprint:
+                raise PpsError(f"checkpoint {self.checkpoint} belongs to another run (config, seed or graph); "
+                               "delete it to start over")
+            self.records = saved["records"]
+        self.started = time.perf_counter()
+
+    def _save(self) -> None:
+        write_json(self.checkpoint, {"schema": CHECKPOINT_SCHEMA, "fingerprint": self.fingerprint,
+                                     "records": self.records})
+
+    def _rng(self, *key) -> np.random.Generator:
+        return np.random.default_rng([self.config.seed, *key])
+
+    def run(self) -> dict:
+        graph, s = self.graph, self.settings
+        # Exp 2: explore with three blocks until the unusual outcome has enough examples.
+        explore = ReachWorld(self.config, graph, s.exp2_blocks)
+        records = self.records["exp2"]
+        clusters = reach.cluster_ious([v for r in records for v in r["ious"]])
+        while not reach.exploration_done(clusters, s.exp2_min_bumps) and len(records) < s.exp2_max_trajectories:
+            t = len(records)
+            poses = explore.place_blocks(self._rng(2, t, 0))
+            n_f = int(self._rng(2, t, 1).integers(graph.n_nodes))
+            record = explore.trial(poses, lambda objects: (n_f, None, {"policy": "random node"}))
+            records.append(record)
+            self._save()
+            clusters = reach.cluster_ious([v for r in records for v in r["ious"]])
+            self.progress("exp2", len(records), s.exp2_max_trajectories)
+        boundary = clusters["boundary"] if clusters["boundary"] is not None else s.apparent_change_iou
+        observations = exp2_observations(graph, records, boundary, explore.scale)
+        tables = reach.intersection_tables(observations)
+        prop = reach.choose_property(tables)
+        fig5 = reach.distance_table(observations, s.distance_thresholds)
+        feature = reach.choose_feature(fig5)
+        # Exps 3, 5, 6, 7: the same single-block placements.
+        single = ReachWorld(self.config, graph, [s.target_block])
+        centers = scaled_centers(graph.palm_center, single.scale)
+        results = {}
+        for name in ("exp3", "exp5", "exp6", "exp7"):
+            chooser = self._policy(name, prop, feature, centers, single.scale)
+            records = self.records[name]
+            for i in range(len(records), s.trials):
+                poses = single.place_blocks(self._rng(1, i))
+                rng = self._rng(int(name[3:]), i)
+                record = single.trial(poses, lambda objects: chooser(objects, rng))
+                record["outcome"] = self._score(record, boundary, s.target_block)
+                records.append(record)
+                self._save()
+                self.progress(name, len(records), s.trials)
+            results[name] = {"reliability": reach.reliability(records), "trials": records}
+        exp2 = self.records["exp2"]
+        return {
+            "exp2": {"trajectories": len(exp2), "iou_values": [v for r in exp2 for v in r["ious"]],
+                     "cluster_sizes": {"bump": clusters["sizes"][0], "no_change": clusters["sizes"][1]},
+                     "centroids": clusters["centroids"], "learned_boundary": boundary,
+                     "separated": clusters["separated"], "records": exp2},
+            "exp4": {"tables": tables, "chosen": prop},
+            "fig5": {"thresholds": list(s.distance_thresholds), "table": fig5, "chosen_feature": feature},
+            "depth_scale_px_per_m": single.scale,
+            **results,
+        }
+
+    def _policy(self, name, prop, feature, centers, scale):
+        graph = self.graph
+
+        def choose(objects, rng):
+            if name == "exp3" or not objects:
+                return int(rng.integers(graph.n_nodes)), None, {"policy": "random node"}
+            target = objects[0]
+            candidates = reach.candidate_final_nodes(graph, target.mask, target.depth_range, prop)
+            if len(candidates) == 0:
+                return int(rng.integers(graph.n_nodes)), None, {"policy": "no candidates: random node"}
+            if name == "exp5":
+                return int(rng.choice(candidates)), None, {"policy": "random candidate",
+                                                           "candidates": len(candidates)}
+            goal = scaled_centers(target.center, scale)
+            distance = reach.feature_distances(centers[candidates], goal)[feature]
+            distance = np.where(np.isfinite(distance), distance, np.inf)
+            n_f = int(candidates[int(np.argmin(distance))])
+            info = {"policy": f"closest candidate by {feature}", "candidates": len(candidates),
+                    "distance": float(np.min(distance))}
+            if name == "exp6":
+                return n_f, None, info
+            jacobian = local_jacobian(graph, n_f, scale)
+            if jacobian is None:
+                return n_f, None, {**info, "jacobian": "too few neighbours"}
+            q_star = jacobian_step(graph.q[n_f], centers[n_f], goal, jacobian)
+            lower, upper = np.array(graph.meta["joint_lower"]), np.array(graph.meta["joint_upper"])
+            return n_f, np.clip(q_star, lower, upper), {**info, "jacobian": "eq. 13 step"}
+        return choose
+
+    def _score(self, record: dict, boundary: float, color: str) -> dict:
+        """Fig. 7: l a bump seen at the final node, m a bump seen at all, r a real contact that moved it."""
+        observed = bool(record["ious"]) and record["ious"][0] < boundary
+        truth = record["ground_truth"][color]
+        return {"l": observed and record["change_seen_at"] == record["n_waypoints"], "m": observed,
+                "r": truth["robot_contact"] and truth["moved"]}
