@@ -49,7 +49,7 @@ class _Progress:
         width = 30
         filled = int(width * done / max(total, 1))
         elapsed = time.perf_counter() - self.start
-        print(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} nodes, {elapsed:.0f} s",
+        print(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}, {elapsed:.0f} s",
               end="" if done < total else "\n", file=sys.stderr, flush=True)
 
 
@@ -84,10 +84,38 @@ def _graph_info(args) -> int:
     return 0
 
 
+def _reach(args) -> int:
+    import dataclasses
+    from pps_drake.config import load_run_config
+    from pps_drake.graph import PPSGraph
+    from pps_drake.trials import ReachExperiments, reach_markdown, write_reach_outputs
+    config = load_run_config(args.config)
+    reach_settings = config.reach if args.trials is None else dataclasses.replace(config.reach, trials=args.trials)
+    config = dataclasses.replace(config, seed=config.seed if args.seed is None else args.seed,
+                                 reach=reach_settings).validate()
+    graph = PPSGraph.load(args.graph)
+    bars = {}
+
+    def progress(name, done, total):
+        bars.setdefault(name, _Progress(name))(done, total)
+    results = ReachExperiments(config, graph, args.out, progress).run()
+    write_reach_outputs(results, args.out, config)
+    print(reach_markdown(results))
+    print(f"wrote {args.out}/reach.json, reach.md, fig5.png, fig7.png, config.yaml")
+    return 0
+
+
 def _positive(text: str) -> int:
     value = int(text)
     if value < 2:
         raise argparse.ArgumentTypeError(f"must be an integer of at least 2, not {text}")
+    return value
+
+
+def _count(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, not {text}")
     return value
 
 
@@ -120,6 +148,18 @@ def make_parser() -> argparse.ArgumentParser:
     babble.add_argument("--config", default=None, help="a RunConfig YAML file (defaults otherwise)")
     babble.add_argument("--no-figures", action="store_true", help="skip the Fig. 3 plots")
     babble.set_defaults(run=_babble)
+
+    reach = sub.add_parser("reach", help="Experiments 2-7: learn a reliable reach on a saved graph",
+                           description="Run Experiments 2-7 (paper section 4) in the dynamic world on a saved PPS "
+                                       "graph: explore, learn the intersection property and distance, and evaluate "
+                                       "the four reach policies on the same seeded placements. Writes reach.json, "
+                                       "reach.md, fig5.png, fig7.png and config.yaml; resumes from its checkpoint.")
+    reach.add_argument("--graph", required=True, help="a graph file written by `pps-drake babble`")
+    reach.add_argument("--seed", type=_seed, default=None, help="seed of placements and choices (default 0)")
+    reach.add_argument("--trials", type=_count, default=None, help="placements per evaluation (default 40)")
+    reach.add_argument("--out", required=True, help="output folder")
+    reach.add_argument("--config", default=None, help="a RunConfig YAML file (defaults otherwise)")
+    reach.set_defaults(run=_reach)
 
     info = sub.add_parser("graph-info", help="print the Experiment 1 summary of a saved graph",
                           description="Print a saved PPS graph's Experiment 1 counts beside the paper's.")

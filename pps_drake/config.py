@@ -66,9 +66,9 @@ class ControlSettings:
 class AgentSettings:
     """How the agent follows a joint-space path and when it takes a percept."""
     update_period: float = 0.02  # s
-    max_joint_speed: float = 0.8  # rad/s of the fastest joint on a segment (dynamic mode)
+    max_joint_speed: float = 1.0  # rad/s of the fastest joint on a segment (dynamic mode; Baxter: 1.5)
     settle_tolerance: float = 0.005  # rad: |measured - commanded| per joint to count as arrived
-    settle_timeout: float = 3.0  # s: take the percept anyway (the arm is blocked)
+    settle_timeout: float = 2.0  # s: take the percept anyway (the arm is blocked)
 
 
 @dataclass
@@ -90,6 +90,7 @@ class PerceptionSettings:
     hand_radius_factor: float = 2.5  # hand = self pixels within this many palm radii of the palm
     min_palm_pixels: int = 3
     min_object_pixels: int = 6
+    object_hue_tolerance: float = 15.0  # an object's mask: novel pixels within this of its hue (shading shifts it)
 
 
 @dataclass
@@ -110,7 +111,7 @@ class ReachSettings:
     exp2_min_bumps: int = 20  # stop exploring when the smaller IOU cluster holds this many
     exp2_max_trajectories: int = 300
     target_block: str = "red"  # the single block of the evaluations
-    apparent_change_iou: float = 0.9  # a mask this unlike its initial self at a node sends the arm home
+    apparent_change_iou: float = 0.8  # a mask this unlike its initial self at a node sends the arm home
     moved_threshold_m: float = 0.005  # ground truth: a block counts as moved beyond this (or 5 degrees)
     # The agent's centre c = (u, v, s * depth): s converts metres to pixel-equivalent units. 0 means
     # "derive it": the camera's focal length over the graph's median palm depth.

@@ -49,3 +49,36 @@ def figure_3b(graph: PPSGraph, truth, path) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def figure_5(fig5: dict, path) -> None:
+    """Like Fig. 5: P(bump | f < k) for the centre-distance features f_u, f_v, f_d, f_c over thresholds k."""
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
+    for feature, cells in fig5["table"].items():
+        p = [b / n if n else np.nan for b, n in cells]
+        ax.plot(fig5["thresholds"], p, marker="o", label=feature + (" (chosen)" if feature == fig5["chosen_feature"] else ""))
+    ax.set_xlabel("threshold k (pixels; d in pixel-equivalent units)")
+    ax.set_ylabel("P(bump | f < k)")
+    ax.set_title("Exp. 6: which distance to the target predicts a bump (Exp. 2 data)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def figure_7(results: dict, paper: dict, path) -> None:
+    """Like Fig. 7: reach reliability by criteria l, m, r for Exps. 3, 5, 6, 7, with the paper's l."""
+    names = ["exp3", "exp5", "exp6", "exp7"]
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
+    x = np.arange(len(names))
+    for k, criterion in enumerate("lmr"):
+        ax.bar(x + (k - 1) * 0.22, [results[n]["reliability"][criterion] for n in names], 0.2, label=f"ours ({criterion})")
+    ax.scatter(x - 0.22, [paper[n] for n in names], color="k", marker="_", s=400, zorder=3, label="paper (l)")
+    ax.set_xticks(x, ["3: random node", "5: random candidate", "6: closest candidate", "7: + Jacobian"])
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("reliability")
+    ax.set_title("Reach reliability: l bump seen at n_f, m seen anywhere, r real (ground truth)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

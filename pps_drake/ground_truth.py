@@ -74,6 +74,11 @@ class GroundTruth:
         self._set(q)
         return self._palm.CalcPoseInWorld(self._context).translation().copy()
 
+    def frame_point(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """The origin of one of the robot's frames (e.g. "left_gripper_base") in world coordinates."""
+        self._set(q)
+        return self.plant.GetFrameByName(frame, self.models.robot).CalcPoseInWorld(self._context).translation().copy()
+
     def project(self, points_W: np.ndarray) -> np.ndarray:
         """(N, 3) world points -> (N, 3) rows of (u, v, depth): pixels (column, row) and metres along +z."""
         p = np.atleast_2d(points_W)

@@ -14,3 +14,15 @@ EXPERIMENT_1 = {
     "complete_graph_edges": 4448500,
     "complete_graph_fraction": 111717 / 4448500,
 }
+
+# Section 4.1.3 (Exp. 2), 4.2.3 (Exps. 4-6) and 4.3.3 (Exp. 7); Fig. 7 reports criterion l.
+EXPERIMENT_2 = {"trajectories": 102, "iou_values": 306, "no_change": 285, "bump": 21}
+EXPERIMENT_4 = {  # [bumps, trajectories] per cell
+    "hand": {"mask_and_depth": [7, 11], "mask_only": [5, 51], "depth_only": [6, 79], "neither": [3, 165]},
+    "palm": {"mask_and_depth": [7, 11], "mask_only": [0, 28], "depth_only": [12, 84], "neither": [2, 183]},
+    "edge": {"mask_and_depth": [12, 20], "mask_only": [8, 75], "depth_only": [1, 87], "neither": [0, 124]},
+    "chosen": {"mask": "palm", "cell": "mask_and_depth"},
+}
+REACH_RELIABILITY = {"exp3": 0.20, "exp5": 0.525, "exp6": 0.775, "exp7": 1.00}
+REACH_POLICIES = {"exp3": "random node n_f (baseline)", "exp5": "random candidate final node",
+                  "exp6": "candidate closest to the target", "exp7": "closest candidate, adjusted by the local Jacobian"}

@@ -210,7 +210,10 @@ def perceive_objects(rgb: np.ndarray, depth: np.ndarray, model: SelfColorModel,
             groups[-1] = (groups[-1][0], groups[-1][1] | component)
         else:
             groups.append((hue, component))
-    objects = [object_percept(m, depth, h) for h, m in groups]
+    # Each object's mask is its hue's mask, as it will be tracked (`object_mask_by_hue`), so that an
+    # unchanged object keeps IOU 1 with itself.
+    objects = [object_percept(object_mask_by_hue(rgb, model, h, settings.object_hue_tolerance), depth, h)
+               for h, _ in groups]
     return sorted(objects, key=lambda o: -np.count_nonzero(o.mask))
 
 
@@ -220,7 +223,7 @@ def hue_distance(a: float, b: float) -> float:
     return min(d, 180 - d)
 
 
-def object_mask_by_hue(rgb: np.ndarray, model: SelfColorModel, hue: float, tolerance: float = 6) -> np.ndarray:
+def object_mask_by_hue(rgb: np.ndarray, model: SelfColorModel, hue: float, tolerance: float) -> np.ndarray:
     """The novel, non-self pixels within `tolerance` of a known object's hue (to find it again)."""
     hsv = to_hsv(rgb)
     close = np.minimum(np.abs(hsv[..., 0].astype(float) - hue) % 180,

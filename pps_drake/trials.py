@@ -32,12 +32,13 @@ CHECKPOINT_SCHEMA = "pps_drake.reach-checkpoint/1"
 class ReachWorld:
     """The dynamic world with the given blocks, in which the agent runs graph trajectories."""
 
-    def __init__(self, config: RunConfig, graph: PPSGraph, blocks: list[str], reflex: bool = False):
+    def __init__(self, config: RunConfig, graph: PPSGraph, blocks: list[str], reflex: bool = False,
+                 log_commands: bool = False):
         scene = dataclasses.replace(config.world.scene, blocks=list(blocks), palm_marker=False)
         self.config = dataclasses.replace(config.world, mode="dynamic", scene=scene,
                                           reflex=dataclasses.replace(config.world.reflex, enabled=reflex))
         self.frames = []
-        self.world = build_world(self.config, on_percept=self.frames.append)
+        self.world = build_world(self.config, on_percept=self.frames.append, log_commands=log_commands)
         self.truth = GroundTruth(self.config)
         self.simulator = Simulator(self.world.diagram)
         self.context = self.simulator.get_mutable_context()
@@ -71,6 +72,7 @@ class ReachWorld:
         start = self._go(home_q, aperture)
         objects = perceive_objects(start.rgb, start.depth, graph.self_model, self.perception)
         hues = [o.hue for o in objects]
+        tolerance = self.perception.object_hue_tolerance
         initial = [o.mask for o in objects]
         n_f, q_final, info = choose(objects)
         path = graph.shortest_path(graph.home, n_f) if n_f != graph.home else [graph.home]
@@ -85,14 +87,14 @@ class ReachWorld:
                 percept = self._go(q, aperture)
                 if k <= skip:
                     continue
-                current = [object_mask_by_hue(percept.rgb, graph.self_model, h) for h in hues]
+                current = [object_mask_by_hue(percept.rgb, graph.self_model, h, tolerance) for h in hues]
                 if any(iou(a, b) < self.settings.apparent_change_iou for a, b in zip(initial, current)):
                     stop, triggered = k, k
                     break
             back = [graph.q[n] for n in path[:stop]][::-1] if last else [home_q]
             for q in back:
                 final_percept = self._go(q, aperture)
-            final = [object_mask_by_hue(final_percept.rgb, graph.self_model, h) for h in hues]
+            final = [object_mask_by_hue(final_percept.rgb, graph.self_model, h, tolerance) for h in hues]
             ious = [iou(a, b) for a, b in zip(initial, final)]
             confirmed = any(v < self.settings.apparent_change_iou for v in ious)
             if triggered is not None and triggered < last and not confirmed and occlusions < last:
@@ -256,3 +258,51 @@ class ReachExperiments:
         truth = record["ground_truth"][color]
         return {"l": observed and record["change_seen_at"] == record["n_waypoints"], "m": observed,
                 "r": truth["robot_contact"] and truth["moved"]}
+
+
+def reach_markdown(results: dict) -> str:
+    """The reach results beside the paper's (values typed in from the paper, see pps_drake/paper.py)."""
+    from pps_drake.paper import EXPERIMENT_2, EXPERIMENT_4, REACH_POLICIES, REACH_RELIABILITY
+    e2 = results["exp2"]
+    lines = ["# Reach: Experiments 2-7, ours beside the paper's (Juett and Kuipers 2019, section 4)", "",
+             "| Experiment 2 | ours | paper |", "| --- | --- | --- |",
+             f"| trajectories | {e2['trajectories']} | {EXPERIMENT_2['trajectories']} |",
+             f"| IOU values | {len(e2['iou_values'])} | {EXPERIMENT_2['iou_values']} |",
+             f"| no change (typical cluster) | {e2['cluster_sizes']['no_change']} | {EXPERIMENT_2['no_change']} |",
+             f"| bump (unusual cluster) | {e2['cluster_sizes']['bump']} | {EXPERIMENT_2['bump']} |",
+             f"| learned IOU boundary | {e2['learned_boundary']:.3f} | (not reported) |", "",
+             "Experiment 4: P(bump | intersections) as bumps/trials, ours (paper).", ""]
+    for kind in ("palm", "hand", "edge"):
+        t, p = results["exp4"]["tables"][kind], EXPERIMENT_4[kind]
+        lines += [f"| {kind} | depth meets | depth apart |", "| --- | --- | --- |",
+                  f"| mask meets | {t['mask_and_depth'][0]}/{t['mask_and_depth'][1]} ({p['mask_and_depth'][0]}/{p['mask_and_depth'][1]}) "
+                  f"| {t['mask_only'][0]}/{t['mask_only'][1]} ({p['mask_only'][0]}/{p['mask_only'][1]}) |",
+                  f"| mask apart | {t['depth_only'][0]}/{t['depth_only'][1]} ({p['depth_only'][0]}/{p['depth_only'][1]}) "
+                  f"| {t['neither'][0]}/{t['neither'][1]} ({p['neither'][0]}/{p['neither'][1]}) |", ""]
+    chosen = results["exp4"]["chosen"]
+    lines += [f"Chosen property: {chosen['mask']}, {chosen['cell']} (paper: palm, mask_and_depth). "
+              f"Chosen distance (Fig. 5): {results['fig5']['chosen_feature']} (paper: f_c). "
+              f"Depth scale: {results['depth_scale_px_per_m']:.1f} px per metre.", "",
+              "| reach policy | l (bump seen at n_f) | m (seen anywhere) | r (real, ground truth) | paper (l) |",
+              "| --- | --- | --- | --- | --- |"]
+    for name in ("exp3", "exp5", "exp6", "exp7"):
+        r = results[name]["reliability"]
+        lines.append(f"| Exp {name[3:]}: {REACH_POLICIES[name]} | {r['l']:.1%} | {r['m']:.1%} | {r['r']:.1%} "
+                     f"| {REACH_RELIABILITY[name]:.1%} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_reach_outputs(results: dict, out_dir: str | Path, config: RunConfig) -> None:
+    from pps_drake.fileio import write_atomic
+    from pps_drake.figures import figure_5, figure_7
+    from pps_drake.paper import REACH_RELIABILITY
+    out = Path(out_dir)
+    slim = json.loads(json.dumps(results, default=lambda v: v.tolist() if hasattr(v, "tolist") else v.item()))
+    for key in ("exp2", "exp3", "exp5", "exp6", "exp7"):
+        for record in slim[key].get("records", slim[key].get("trials", [])):
+            record.pop("object_masks", None)
+    write_json(out / "reach.json", slim)
+    write_atomic(out / "reach.md", reach_markdown(results))
+    write_atomic(out / "config.yaml", dump_config(config))
+    figure_5(results["fig5"], out / "fig5.png")
+    figure_7(results, REACH_RELIABILITY, out / "fig7.png")

@@ -22,7 +22,7 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multiplexer
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, MatrixGain, Multiplexer
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.systems.sensors import RgbdSensor
 
@@ -73,6 +73,12 @@ class World:
     placement: KinematicPlacement | None
     robot_position_indices: np.ndarray
     _plant_scratch: Context
+    command_logger: object = None
+
+    def command_log(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
+        """(times (k,), commands (8, k)) logged so far, if the world was built with log_commands."""
+        log = self.command_logger.FindLog(context)
+        return log.sample_times().copy(), log.data().copy()
 
     @property
     def mode(self) -> str:
@@ -96,6 +102,8 @@ class World:
             self.set_block_poses(context, block_poses)
         if self.contact_monitor is not None:
             self.contact_monitor.reset(self.contact_monitor.GetMyMutableContextFromRoot(context))
+        if self.command_logger is not None:
+            self.command_logger.FindMutableLog(context).Clear()
 
     def place(self, context: Context, q: np.ndarray | None = None, aperture: float | None = None) -> None:
         """Put the robot at q (7,) and aperture, at rest, with the agent holding that command and no path."""
@@ -173,8 +181,9 @@ def follow_path(world: World, simulator, waypoints: np.ndarray, observe: np.ndar
     return world.agent.is_done(agent_context)
 
 
-def build_world(config: WorldConfig, on_percept=None) -> World:
-    """Build the world's Diagram from `config` (validated here). `on_percept` receives the agent's percepts."""
+def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False) -> World:
+    """Build the world's Diagram from `config` (validated here). `on_percept` receives the agent's percepts;
+    `log_commands` adds a VectorLogSink of the commanded configuration at the agent's rate (`command_log`)."""
     config.validate()
     dynamic = config.mode == "dynamic"
     builder = DiagramBuilder()
@@ -191,7 +200,7 @@ def build_world(config: WorldConfig, on_percept=None) -> World:
     models = add_scene(plant, config.scene)
     joints = robot_joints(plant, models.robot)
     if dynamic:
-        _add_controllers(plant, models, config)
+        add_controllers(plant, models, config)
     plant.Finalize()
     robot_position_indices = np.array([j.position_start() for j in joints])
 
@@ -250,6 +259,11 @@ def build_world(config: WorldConfig, on_percept=None) -> World:
         builder.Connect(reflex.GetOutputPort("robot_position_command"), proprioception.get_input_port())
     builder.Connect(proprioception.get_output_port(), agent.GetInputPort("proprioception"))
 
+    command_logger = None
+    if log_commands:
+        command_logger = LogVectorOutput(agent.GetOutputPort("commanded_configuration"), builder,
+                                         config.agent.update_period)
+        command_logger.set_name("command_log")
     builder.ExportOutput(agent.GetOutputPort("commanded_configuration"), "commanded_configuration")
     builder.ExportOutput(proprioception.get_output_port(), "proprioception")
     builder.ExportOutput(camera.color_image_output_port(), "color_image")
@@ -262,10 +276,10 @@ def build_world(config: WorldConfig, on_percept=None) -> World:
     return World(config=config, diagram=diagram, plant=plant, scene_graph=scene_graph, models=models,
                  agent=agent, camera=camera, beam=beam, reflex=reflex, contact_monitor=contact_monitor,
                  placement=placement, robot_position_indices=robot_position_indices,
-                 _plant_scratch=plant.CreateDefaultContext())
+                 _plant_scratch=plant.CreateDefaultContext(), command_logger=command_logger)
 
 
-def _add_controllers(plant: MultibodyPlant, models: SceneModels, config: WorldConfig) -> None:
+def add_controllers(plant: MultibodyPlant, models: SceneModels, config: WorldConfig) -> None:
     """Joint PD gains on every actuator (SAP's built-in PD); gravity off for the robot if configured."""
     control = config.control
     # Before Finalize the per-instance index lists are empty; walk all actuators instead.
