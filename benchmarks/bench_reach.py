@@ -3,9 +3,9 @@
     python benchmarks/bench_reach.py --graph runs/graph.npz [--trials 5] [--seed 0]
 
 For each trial (Exp. 3 style: a random final node, one block), the agent's run is timed, and its commanded
-configuration is logged. The bare run replays that command through a TrajectorySource into the same
-plant (same scene, PD gains, time step) with no agent, camera, beam or reflex. Target: the agent adds
-under 30 %.
+configuration is logged. The bare run is the same world (plant, camera, beam, reflex, contact monitor)
+replaying that command through a TrajectorySource, with no agent in it. Target: the agent adds under
+30 %.
 """
 import argparse
 import json
@@ -13,55 +13,19 @@ import time
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multiplexer, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 
 from pps_drake.config import RunConfig
 from pps_drake.graph import PPSGraph
-from pps_drake.models import add_scene
-from pps_drake.palmar import fingers_from_aperture
 from pps_drake.trials import ReachWorld
-from pps_drake.models import robot_joints
-from pps_drake.world import add_controllers
-
-
-def command_to_joints() -> np.ndarray:
-    """9x8: (7 angles, aperture %) -> (7 angles, l and r finger positions); linear in the aperture."""
-    m = np.zeros((9, 8))
-    m[:7, :7] = np.eye(7)
-    m[7:, 7] = fingers_from_aperture(100.0) / 100.0
-    return m
+from pps_drake.world import build_world
 
 
 def bare_seconds(config, poses, times, commands) -> float:
-    builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=config.control.time_step,
-                                                      discrete_contact_approximation="sap",
-                                                      contact_model="hydroelastic_with_fallback"), builder)
-    models = add_scene(plant, config.scene)
-    add_controllers(plant, models, config)
-    plant.Finalize()
-    source = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, commands)))
-    joints = builder.AddSystem(MatrixGain(command_to_joints()))
-    mux = builder.AddSystem(Multiplexer([9, 9]))
-    zeros = builder.AddSystem(ConstantVectorSource(np.zeros(9)))
-    builder.Connect(source.get_output_port(), joints.get_input_port())
-    builder.Connect(joints.get_output_port(), mux.get_input_port(0))
-    builder.Connect(zeros.get_output_port(), mux.get_input_port(1))
-    builder.Connect(mux.get_output_port(), plant.get_desired_state_input_port(models.robot))
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    context = simulator.get_mutable_context()
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-    for joint, value in zip(robot_joints(plant, models.robot), command_to_joints() @ commands[:, 0]):
-        if joint.type_name() == "prismatic":
-            joint.set_translation(plant_context, value)
-        else:
-            joint.set_angle(plant_context, value)
-    for color, X in poses.items():
-        plant.SetFreeBodyPose(plant_context, plant.GetBodyByName(f"{color}_block"), X)
+    """Wall seconds of the same world replaying the logged commands, with no agent in it."""
+    world = build_world(config, replay=PiecewisePolynomial.FirstOrderHold(times, commands))
+    context = world.create_context(commands[:7, 0], commands[7, 0], poses)
+    simulator = Simulator(world.diagram, context)
     simulator.Initialize()
     start = time.perf_counter()
     simulator.AdvanceTo(times[-1])

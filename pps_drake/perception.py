@@ -69,10 +69,13 @@ class SelfColorModel:
     def self_mask(self, rgb: np.ndarray) -> np.ndarray:
         return self.is_self[color_bins(to_hsv(rgb))]
 
-    def novel_mask(self, rgb: np.ndarray) -> np.ndarray:
-        """Pixels of colours neither self nor ever seen in the background (new objects)."""
-        b = color_bins(to_hsv(rgb))
-        return ~self.seen_in_background[b] & ~self.is_self[b]
+    def novel_mask(self, rgb: np.ndarray, min_saturation: int = 0, min_value: int = 0) -> np.ndarray:
+        """Pixels of colours neither self nor ever seen in the background (new objects), and at least as
+        saturated and bright as given (a near-black pixel's hue is meaningless)."""
+        hsv = to_hsv(rgb)
+        b = color_bins(hsv)
+        return (~self.seen_in_background[b] & ~self.is_self[b] & (hsv[..., 1] >= min_saturation)
+                & (hsv[..., 2] >= min_value))
 
     def to_arrays(self) -> dict:
         return {"self_moved": self.moved, "self_stayed": self.stayed, "self_ratio": np.array(self.self_ratio)}
@@ -194,7 +197,7 @@ def perceive_objects(rgb: np.ndarray, depth: np.ndarray, model: SelfColorModel,
                      settings: PerceptionSettings) -> list[ObjectPercept]:
     """Objects of novel colours: one per hue cluster of the novel, non-self pixels, largest first."""
     hsv = to_hsv(rgb)
-    novel = model.novel_mask(rgb)
+    novel = model.novel_mask(rgb, settings.object_min_saturation, settings.object_min_value)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(novel.astype(np.uint8), connectivity=8)
     found = []
     for k in range(1, n):
@@ -212,8 +215,7 @@ def perceive_objects(rgb: np.ndarray, depth: np.ndarray, model: SelfColorModel,
             groups.append((hue, component))
     # Each object's mask is its hue's mask, as it will be tracked (`object_mask_by_hue`), so that an
     # unchanged object keeps IOU 1 with itself.
-    objects = [object_percept(object_mask_by_hue(rgb, model, h, settings.object_hue_tolerance), depth, h)
-               for h, _ in groups]
+    objects = [object_percept(object_mask_by_hue(rgb, model, h, settings), depth, h) for h, _ in groups]
     return sorted(objects, key=lambda o: -np.count_nonzero(o.mask))
 
 
@@ -223,12 +225,12 @@ def hue_distance(a: float, b: float) -> float:
     return min(d, 180 - d)
 
 
-def object_mask_by_hue(rgb: np.ndarray, model: SelfColorModel, hue: float, tolerance: float) -> np.ndarray:
-    """The novel, non-self pixels within `tolerance` of a known object's hue (to find it again)."""
+def object_mask_by_hue(rgb: np.ndarray, model: SelfColorModel, hue: float, settings: PerceptionSettings) -> np.ndarray:
+    """The novel, non-self, coloured pixels near a known object's hue (to find it again)."""
     hsv = to_hsv(rgb)
-    close = np.minimum(np.abs(hsv[..., 0].astype(float) - hue) % 180,
-                       180 - np.abs(hsv[..., 0].astype(float) - hue) % 180) <= tolerance
-    return model.novel_mask(rgb) & close
+    offset = np.abs(hsv[..., 0].astype(float) - hue) % 180
+    close = np.minimum(offset, 180 - offset) <= settings.object_hue_tolerance
+    return model.novel_mask(rgb, settings.object_min_saturation, settings.object_min_value) & close
 
 
 # ---- packed storage ----------------------------------------------------------------------------------

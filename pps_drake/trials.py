@@ -72,7 +72,6 @@ class ReachWorld:
         start = self._go(home_q, aperture)
         objects = perceive_objects(start.rgb, start.depth, graph.self_model, self.perception)
         hues = [o.hue for o in objects]
-        tolerance = self.perception.object_hue_tolerance
         initial = [o.mask for o in objects]
         n_f, q_final, info = choose(objects)
         path = graph.shortest_path(graph.home, n_f) if n_f != graph.home else [graph.home]
@@ -87,14 +86,14 @@ class ReachWorld:
                 percept = self._go(q, aperture)
                 if k <= skip:
                     continue
-                current = [object_mask_by_hue(percept.rgb, graph.self_model, h, tolerance) for h in hues]
+                current = [object_mask_by_hue(percept.rgb, graph.self_model, h, self.perception) for h in hues]
                 if any(iou(a, b) < self.settings.apparent_change_iou for a, b in zip(initial, current)):
                     stop, triggered = k, k
                     break
             back = [graph.q[n] for n in path[:stop]][::-1] if last else [home_q]
             for q in back:
                 final_percept = self._go(q, aperture)
-            final = [object_mask_by_hue(final_percept.rgb, graph.self_model, h, tolerance) for h in hues]
+            final = [object_mask_by_hue(final_percept.rgb, graph.self_model, h, self.perception) for h in hues]
             ious = [iou(a, b) for a, b in zip(initial, final)]
             confirmed = any(v < self.settings.apparent_change_iou for v in ious)
             if triggered is not None and triggered < last and not confirmed and occlusions < last:

@@ -22,7 +22,7 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, MatrixGain, Multiplexer
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, MatrixGain, Multiplexer, TrajectorySource
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.systems.sensors import RgbdSensor
 
@@ -65,7 +65,7 @@ class World:
     plant: MultibodyPlant
     scene_graph: SceneGraph
     models: SceneModels
-    agent: Agent
+    agent: Agent | None  # None when the world replays a trajectory instead
     camera: RgbdSensor
     beam: PalmarBeamSensor
     reflex: PalmarReflex
@@ -109,7 +109,8 @@ class World:
         """Put the robot at q (7,) and aperture, at rest, with the agent holding that command and no path."""
         q = np.asarray(self.config.home_q if q is None else q, float)
         aperture = self.config.home_aperture if aperture is None else float(aperture)
-        self.agent.reset(self.agent.GetMyMutableContextFromRoot(context), np.concatenate([q, [aperture]]))
+        if self.agent is not None:
+            self.agent.reset(self.agent.GetMyMutableContextFromRoot(context), np.concatenate([q, [aperture]]))
         self.reflex.reset(self.reflex.GetMyMutableContextFromRoot(context), aperture)
         if self.mode == "dynamic":
             plant_context = self.plant.GetMyMutableContextFromRoot(context)
@@ -181,9 +182,14 @@ def follow_path(world: World, simulator, waypoints: np.ndarray, observe: np.ndar
     return world.agent.is_done(agent_context)
 
 
-def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False) -> World:
+def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False, replay=None) -> World:
     """Build the world's Diagram from `config` (validated here). `on_percept` receives the agent's percepts;
-    `log_commands` adds a VectorLogSink of the commanded configuration at the agent's rate (`command_log`)."""
+    `log_commands` adds a VectorLogSink of the commanded configuration at the agent's rate (`command_log`).
+
+    `replay`, a trajectory of commanded configurations (8 rows: 7 angles and the aperture; e.g. a
+    PiecewisePolynomial of a `command_log`), takes the agent's place: the same world replays the motion
+    with no agent in it (`world.agent` is then None).
+    """
     config.validate()
     dynamic = config.mode == "dynamic"
     builder = DiagramBuilder()
@@ -220,14 +226,21 @@ def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False
 
     reflex = builder.AddSystem(PalmarReflex(config.reflex.enabled, config.reflex.period))
     reflex.set_name("palmar_reflex")
-    agent = builder.AddSystem(Agent(config.agent, (config.camera.width, config.camera.height),
-                                    max_joint_speed=None if dynamic else math.inf, on_percept=on_percept))
-    agent.set_name("agent")
-    builder.Connect(agent.GetOutputPort("commanded_configuration"), reflex.GetInputPort("commanded_configuration"))
+    if replay is None:
+        agent = builder.AddSystem(Agent(config.agent, (config.camera.width, config.camera.height),
+                                        max_joint_speed=None if dynamic else math.inf, on_percept=on_percept))
+        agent.set_name("agent")
+        command = agent.GetOutputPort("commanded_configuration")
+        builder.Connect(beam.GetOutputPort("palmar_signal"), agent.GetInputPort("palmar_signal"))
+        builder.Connect(camera.color_image_output_port(), agent.GetInputPort("color_image"))
+        builder.Connect(camera.depth_image_32F_output_port(), agent.GetInputPort("depth_image"))
+    else:
+        agent = None
+        source = builder.AddSystem(TrajectorySource(replay))
+        source.set_name("replay")
+        command = source.get_output_port()
+    builder.Connect(command, reflex.GetInputPort("commanded_configuration"))
     builder.Connect(beam.GetOutputPort("palmar_signal"), reflex.GetInputPort("palmar_signal"))
-    builder.Connect(beam.GetOutputPort("palmar_signal"), agent.GetInputPort("palmar_signal"))
-    builder.Connect(camera.color_image_output_port(), agent.GetInputPort("color_image"))
-    builder.Connect(camera.depth_image_32F_output_port(), agent.GetInputPort("depth_image"))
 
     proprioception = builder.AddSystem(MatrixGain(proprioception_matrix()))
     proprioception.set_name("proprioception")
@@ -257,14 +270,14 @@ def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False
         builder.Connect(placement.get_output_port(0), to_pose.get_input_port())
         builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(plant.get_source_id()))
         builder.Connect(reflex.GetOutputPort("robot_position_command"), proprioception.get_input_port())
-    builder.Connect(proprioception.get_output_port(), agent.GetInputPort("proprioception"))
+    if agent is not None:
+        builder.Connect(proprioception.get_output_port(), agent.GetInputPort("proprioception"))
 
     command_logger = None
     if log_commands:
-        command_logger = LogVectorOutput(agent.GetOutputPort("commanded_configuration"), builder,
-                                         config.agent.update_period)
+        command_logger = LogVectorOutput(command, builder, config.agent.update_period)
         command_logger.set_name("command_log")
-    builder.ExportOutput(agent.GetOutputPort("commanded_configuration"), "commanded_configuration")
+    builder.ExportOutput(command, "commanded_configuration")
     builder.ExportOutput(proprioception.get_output_port(), "proprioception")
     builder.ExportOutput(camera.color_image_output_port(), "color_image")
     builder.ExportOutput(camera.depth_image_32F_output_port(), "depth_image")
