@@ -91,8 +91,8 @@ class PerceptionSettings:
     min_palm_pixels: int = 3
     min_object_pixels: int = 6
     object_hue_tolerance: float = 15.0  # an object's mask: novel pixels within this of its hue (shading shifts it)
-    object_min_saturation: int = 60  # objects are coloured: near-black and grey pixels have no hue to match
-    object_min_value: int = 40
+    object_min_saturation: int = 30  # objects are coloured: black and grey pixels have no hue to match
+    object_min_value: int = 20
 
 
 @dataclass
