@@ -89,3 +89,9 @@ def test_graph_info_on_a_bad_file_is_one_line(tmp_path):
         result = run("graph-info", str(path))
         assert result.returncode == 2 and words in result.stderr
         assert result.stderr.strip().count("\n") == 0 and "Traceback" not in result.stderr
+
+
+def test_reach_on_a_missing_graph_is_one_line(tmp_path):
+    result = run("reach", "--graph", str(tmp_path / "none.npz"), "--out", str(tmp_path / "r"))
+    assert result.returncode == 2 and "graph file not found" in result.stderr
+    assert result.stderr.strip().count("\n") == 0 and "Traceback" not in result.stderr
