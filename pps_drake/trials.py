@@ -7,7 +7,6 @@ and it sees only its own percepts.
 """
 import dataclasses
 import json
-import time
 from pathlib import Path
 from typing import Callable
 
@@ -164,7 +163,6 @@ class ReachExperiments:
                 raise PpsError(f"checkpoint {self.checkpoint} belongs to another run (config, seed or graph); "
                                "delete it to start over")
             self.records = saved["records"]
-        self.started = time.perf_counter()
 
     def _save(self) -> None:
         write_json(self.checkpoint, {"schema": CHECKPOINT_SCHEMA, "fingerprint": self.fingerprint,

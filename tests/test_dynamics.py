@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from pps_drake.config import ReflexSettings, SceneSettings, WorldConfig
+from pps_drake.config import ReflexSettings, SceneSettings
 from pps_drake.ground_truth import GroundTruth
 from pps_drake.models import HAND_BODIES, block_pose_on_table
 from pps_drake.world import build_world, follow_path

@@ -22,7 +22,6 @@ Choices that are ours, not the source's (also listed in README.md):
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 
