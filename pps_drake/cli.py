@@ -105,6 +105,14 @@ def _reach(args) -> int:
     return 0
 
 
+def _analyze(args) -> int:
+    from analysis.study import analyze, markdown
+    results = analyze(args.graph, args.out, perception_nodes=args.perception_nodes)
+    print(markdown(results))
+    print(f"wrote {args.out}/analysis.json, analysis_nodes.npz, analysis.md, config.yaml")
+    return 0
+
+
 def _positive(text: str) -> int:
     value = int(text)
     if value < 2:
@@ -160,6 +168,17 @@ def make_parser() -> argparse.ArgumentParser:
     reach.add_argument("--out", required=True, help="output folder")
     reach.add_argument("--config", default=None, help="a RunConfig YAML file (defaults otherwise)")
     reach.set_defaults(run=_reach)
+
+    analyze = sub.add_parser("analyze", help="check what the agent learned against Drake's ground truth",
+                             description="Compare a saved graph's learned local Jacobians (eq. 12) with Drake's "
+                                         "true image Jacobians, check its edges with the collision checker and "
+                                         "its palm percepts against the label image. Writes analysis.json, "
+                                         "analysis_nodes.npz (per-node true and learned Jacobians), analysis.md.")
+    analyze.add_argument("--graph", required=True, help="a graph file written by `pps-drake babble`")
+    analyze.add_argument("--out", required=True, help="output folder")
+    analyze.add_argument("--perception-nodes", type=_count, default=200,
+                         help="nodes whose palm percepts are re-rendered and checked (default 200)")
+    analyze.set_defaults(run=_analyze)
 
     info = sub.add_parser("graph-info", help="print the Experiment 1 summary of a saved graph",
                           description="Print a saved PPS graph's Experiment 1 counts beside the paper's.")

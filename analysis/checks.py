@@ -1,0 +1,44 @@
+"""Other learned things against ground truth: the graph's edges and the agent's palm percepts."""
+import dataclasses
+
+import numpy as np
+
+from pps_drake.config import WorldConfig
+from pps_drake.graph import PPSGraph
+from pps_drake.perception import iou
+from pps_drake.placement import visual_label
+from pps_drake.world import build_world
+
+from analysis.jacobians import percentiles
+
+
+def edge_safety(graph: PPSGraph, truth) -> dict:
+    """Each chain edge and each mu_e edge checked along its straight segment by Drake's collision checker."""
+    safe = np.array([truth.segment_collision_free(graph.q[i], graph.q[j]) for i, j in graph.edges])
+    chain, heuristic = safe[: graph.n_chain_edges], safe[graph.n_chain_edges:]
+    unsafe = graph.edges[graph.n_chain_edges:][~heuristic]
+    return {"chain_safe_fraction": float(chain.mean()), "heuristic_safe_fraction": float(heuristic.mean()),
+            "heuristic_unsafe": int((~heuristic).sum()),
+            "unsafe_edge_length_median": float(np.median(graph.lengths[graph.n_chain_edges:][~heuristic]))
+            if len(unsafe) else None,
+            "safe_edge_length_median": float(np.median(graph.lengths[graph.n_chain_edges:][heuristic]))
+            if heuristic.any() else None}, safe
+
+
+def perception_check(graph: PPSGraph, world_config: WorldConfig, truth, nodes: np.ndarray) -> dict:
+    """The stored palm masks and centres against the renderer's label image of the palm marker."""
+    config = dataclasses.replace(world_config, mode="kinematic",
+                                 scene=dataclasses.replace(world_config.scene, blocks=[], palm_marker=True))
+    world = build_world(config)
+    label = visual_label(world, world.plant.GetBodyByName("palm_marker", world.models.marker))
+    context = world.create_context()
+    scores, errors = [], []
+    for i in nodes:
+        world.place(context, graph.q[i], graph.aperture[i])
+        marker = world.port("label_image").Eval(context).data[:, :, 0] == label
+        if marker.sum() >= 10:
+            scores.append(iou(graph.palm_mask(i), marker))
+        if np.isfinite(graph.palm_center[i]).all():
+            errors.append(np.hypot(*(graph.palm_center[i, :2] - truth.palm_uv_depth(graph.q[i])[:2])))
+    return {"nodes_checked": int(len(nodes)), "palm_iou": percentiles(scores),
+            "center_error_px": percentiles(errors)}

@@ -1,0 +1,97 @@
+"""Learned local Jacobians (eq. 12) against Drake's true image Jacobian, node by node.
+
+Everything is in the agent's units: c = (u, v, s * depth), rows of J-hat per joint (the paper's 7x3).
+- `true_jacobians`: d(u, v, s d)/dq from Drake's kinematics and the camera projection.
+- `paper_jacobians`: the agent's fit from its graph neighbours and its own percepts (eq. 12).
+- `oracle_jacobians`: the same neighbours' Delta-q but the true Delta-c (projected palm points): the
+  neighbourhood's linearisation error alone, without perception error.
+"""
+import numpy as np
+
+from pps_drake.graph import PPSGraph
+from pps_drake.jacobian import fit_local_jacobian, scaled_centers
+
+
+def true_jacobians(graph: PPSGraph, truth, scale: float) -> np.ndarray:
+    units = np.array([1.0, 1.0, scale])
+    return np.array([truth.image_jacobian(q).T * units for q in graph.q])
+
+
+def true_centers(graph: PPSGraph, truth, scale: float) -> np.ndarray:
+    return np.array([truth.palm_uv_depth(q) for q in graph.q]) * np.array([1.0, 1.0, scale])
+
+
+def neighbour_fits(graph: PPSGraph, centers: np.ndarray, min_neighbours: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 7, 3) least-squares fits from each node's graph neighbours (NaN where fewer than min_neighbours
+    usable neighbours), and (N,) the number of neighbours used."""
+    n = graph.n_nodes
+    fits = np.full((n, 7, 3), np.nan)
+    used = np.zeros(n, int)
+    seen = np.isfinite(centers).all(axis=1)
+    adjacency = graph.adjacency()
+    for i in np.flatnonzero(seen):
+        neighbours = adjacency.indices[adjacency.indptr[i]:adjacency.indptr[i + 1]]
+        neighbours = neighbours[seen[neighbours]]
+        used[i] = len(neighbours)
+        if len(neighbours) >= min_neighbours:
+            fits[i] = fit_local_jacobian(graph.q[neighbours] - graph.q[i], centers[neighbours] - centers[i])
+    return fits, used
+
+
+def paper_jacobians(graph: PPSGraph, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    return neighbour_fits(graph, scaled_centers(graph.palm_center, scale))
+
+
+def oracle_jacobians(graph: PPSGraph, true_c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return neighbour_fits(graph, true_c)
+
+
+def rel_frobenius_error(estimate: np.ndarray, true: np.ndarray) -> np.ndarray:
+    """||J-hat - J||_F / ||J||_F per node (N,); NaN where there is no estimate."""
+    return np.linalg.norm(estimate - true, axis=(1, 2)) / np.linalg.norm(true, axis=(1, 2))
+
+
+def output_angles_deg(estimate: np.ndarray, true: np.ndarray) -> np.ndarray:
+    """(N, 3): the angle between each learned and true output column (the gradient of u, v, d over q)."""
+    dot = np.einsum("nij,nij->nj", estimate, true)
+    norms = np.linalg.norm(estimate, axis=1) * np.linalg.norm(true, axis=1)
+    return np.degrees(np.arccos(np.clip(dot / norms, -1.0, 1.0)))
+
+
+def step_error(estimate: np.ndarray, true: np.ndarray, rng: np.random.Generator, size_px: float = 10.0) -> np.ndarray:
+    """The error of the eq. 13 step: for a random desired Delta-c of `size_px`, the true change that the
+    pseudo-inverse step makes, relative to the desired one (N,)."""
+    desired = rng.normal(size=(len(true), 3))
+    desired *= size_px / np.linalg.norm(desired, axis=1, keepdims=True)
+    errors = np.full(len(true), np.nan)
+    for i in np.flatnonzero(np.isfinite(estimate).all(axis=(1, 2))):
+        dq = desired[i] @ np.linalg.pinv(estimate[i])
+        errors[i] = np.linalg.norm(dq @ true[i] - desired[i]) / size_px
+    return errors
+
+
+def percentiles(values: np.ndarray, qs=(10, 50, 90)) -> dict:
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    return {f"p{q}": float(np.percentile(v, q)) for q in qs} | {"n": int(v.size)} if v.size else {"n": 0}
+
+
+def jacobian_study(graph: PPSGraph, truth, scale: float, seed: int = 0) -> tuple[dict, dict]:
+    """Summary (percentiles per estimator and metric) and per-node arrays."""
+    true = true_jacobians(graph, truth, scale)
+    true_c = true_centers(graph, truth, scale)
+    paper, used = paper_jacobians(graph, scale)
+    oracle, _ = oracle_jacobians(graph, true_c)
+    rng = np.random.default_rng(seed)
+    summary = {"depth_scale_px_per_m": scale, "nodes": graph.n_nodes,
+               "nodes_without_a_determined_fit": int(np.sum(~np.isfinite(paper).all(axis=(1, 2)))),
+               "neighbours_used": percentiles(used)}
+    arrays = {"true_jacobian": true, "paper_jacobian": paper, "oracle_jacobian": oracle, "neighbours_used": used}
+    for name, estimate in (("paper", paper), ("oracle", oracle)):
+        rel = rel_frobenius_error(estimate, true)
+        angles = output_angles_deg(estimate, true)
+        summary[name] = {"rel_frobenius_error": percentiles(rel),
+                         "output_angle_deg": {k: percentiles(angles[:, j]) for j, k in enumerate("uvd")},
+                         "step_error_10px": percentiles(step_error(estimate, true, rng))}
+        arrays[f"{name}_rel_frobenius_error"] = rel
+    return summary, arrays

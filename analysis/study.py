@@ -1,0 +1,62 @@
+"""`pps-drake analyze`: the ground-truth study of a saved graph, written to a folder."""
+import io
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_load_typed
+
+from pps_drake import reach
+from pps_drake.config import RunConfig, dump_config
+from pps_drake.fileio import write_atomic, write_json
+from pps_drake.graph import PPSGraph
+from pps_drake.ground_truth import GroundTruth
+
+from analysis.checks import edge_safety, perception_check
+from analysis.jacobians import jacobian_study
+
+
+def run_config_of(graph: PPSGraph) -> RunConfig:
+    """The RunConfig the graph was babbled with (from its metadata), or the defaults."""
+    text = graph.meta.get("config")
+    return yaml_load_typed(schema=RunConfig, data=text) if text else RunConfig()
+
+
+def analyze(graph_path, out_dir, perception_nodes: int = 200) -> dict:
+    graph = PPSGraph.load(graph_path)
+    config = run_config_of(graph)
+    truth = GroundTruth(config.world)
+    scale = reach.depth_scale(graph, truth.fx, config.reach.depth_scale_px_per_m)
+    jacobian, arrays = jacobian_study(graph, truth, scale, seed=config.seed)
+    edges, safe = edge_safety(graph, truth)
+    nodes = np.random.default_rng(config.seed).choice(graph.n_nodes, min(perception_nodes, graph.n_nodes),
+                                                      replace=False)
+    perception = perception_check(graph, config.world, truth, np.sort(nodes))
+    results = {"graph": str(graph_path), "jacobian": jacobian, "edges": edges, "perception": perception}
+    out = Path(out_dir)
+    write_json(out / "analysis.json", results)
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, edge_safe=safe, q=graph.q, **arrays)
+    write_atomic(out / "analysis_nodes.npz", buffer.getvalue())
+    write_atomic(out / "analysis.md", markdown(results))
+    write_atomic(out / "config.yaml", dump_config(config))
+    return results
+
+
+def markdown(results: dict) -> str:
+    j, e, p = results["jacobian"], results["edges"], results["perception"]
+    lines = ["# What the agent learned, against Drake's ground truth", "",
+             f"Graph: {results['graph']} ({j['nodes']} nodes; {j['nodes_without_a_determined_fit']} without a "
+             f"determined fit; depth scale {j['depth_scale_px_per_m']:.1f} px/m).", "",
+             "| local Jacobian (eq. 12) | rel. Frobenius error p10 / p50 / p90 | eq. 13 step error (10 px) p50 |",
+             "| --- | --- | --- |"]
+    for name, label in (("paper", "paper's estimator (graph neighbours, own percepts)"),
+                        ("oracle", "same neighbours, true palm centres")):
+        r = j[name]["rel_frobenius_error"]
+        lines.append(f"| {label} | {r['p10']:.2f} / {r['p50']:.2f} / {r['p90']:.2f} | "
+                     f"{j[name]['step_error_10px']['p50']:.2f} |")
+    lines += ["", f"Edges safe by Drake's collision checker: chain {e['chain_safe_fraction']:.1%}, mu_e rule "
+              f"{e['heuristic_safe_fraction']:.1%} ({e['heuristic_unsafe']} unsafe).", "",
+              f"Palm percepts at {p['nodes_checked']} nodes: mask IoU against the marker's label median "
+              f"{p['palm_iou'].get('p50', float('nan')):.2f}; centre error median "
+              f"{p['center_error_px'].get('p50', float('nan')):.2f} px."]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,55 @@
+"""The analysis layer on a small graph: estimators against known maps, edges, percepts, the command."""
+import json
+
+import numpy as np
+
+from analysis.checks import edge_safety, perception_check
+from analysis.jacobians import neighbour_fits, output_angles_deg, rel_frobenius_error, step_error, true_jacobians
+from analysis.study import analyze
+
+
+def test_the_neighbour_estimator_recovers_a_linear_map_exactly(small_graph):
+    graph, _, _ = small_graph
+    J = np.random.default_rng(0).normal(0, 20, (7, 3))
+    fits, used = neighbour_fits(graph, graph.q @ J)
+    determined = used >= 7
+    assert determined.sum() > 10
+    assert np.allclose(fits[determined], J, atol=1e-8)
+    assert np.allclose(rel_frobenius_error(fits[determined], np.repeat(J[None], determined.sum(), 0)), 0, atol=1e-9)
+    assert np.allclose(output_angles_deg(fits[determined], np.repeat(J[None], determined.sum(), 0)), 0, atol=1e-4)
+    exact = step_error(fits[determined], np.repeat(J[None], determined.sum(), 0), np.random.default_rng(1))
+    assert np.allclose(exact, 0, atol=1e-9)
+
+
+def test_true_jacobians_are_in_the_agents_units(small_graph, truth):
+    graph, _, _ = small_graph
+    J = true_jacobians(graph, truth, 100.0)
+    assert J.shape == (graph.n_nodes, 7, 3)
+    assert np.allclose(J[3], truth.image_jacobian(graph.q[3]).T * np.array([1.0, 1.0, 100.0]))
+
+
+def test_babbled_chain_edges_are_all_safe(small_graph, truth):
+    graph, _, _ = small_graph
+    edges, safe = edge_safety(graph, truth)
+    assert edges["chain_safe_fraction"] == 1.0 and safe.shape == (len(graph.edges),)
+    assert 0.0 <= edges["heuristic_safe_fraction"] <= 1.0
+
+
+def test_palm_percept_matches_the_markers_label_region(small_graph, truth):
+    graph, _, config = small_graph
+    largest = int(np.argmax(np.unpackbits(graph.palm_masks, axis=1).sum(axis=1)))  # the marker most fully in view
+    check = perception_check(graph, config.world, truth, np.array([largest]))
+    assert check["palm_iou"]["p50"] > 0.95
+    assert check["center_error_px"]["p50"] < 1.5
+
+
+def test_analyze_writes_the_study(small_graph, tmp_path):
+    _, path, _ = small_graph
+    results = analyze(path, tmp_path, perception_nodes=20)
+    written = json.loads((tmp_path / "analysis.json").read_text())
+    assert set(written) >= {"jacobian", "edges", "perception"}
+    assert set(written["jacobian"]["paper"]) >= {"rel_frobenius_error", "step_error_10px", "output_angle_deg"}
+    assert set(written["edges"]) >= {"chain_safe_fraction", "heuristic_safe_fraction"}
+    with np.load(tmp_path / "analysis_nodes.npz") as arrays:
+        assert arrays["true_jacobian"].shape == arrays["paper_jacobian"].shape == (results["jacobian"]["nodes"], 7, 3)
+    assert (tmp_path / "analysis.md").read_text().startswith("# What the agent learned")
