@@ -76,8 +76,13 @@ def percentiles(values: np.ndarray, qs=(10, 50, 90)) -> dict:
     return {f"p{q}": float(np.percentile(v, q)) for q in qs} | {"n": int(v.size)} if v.size else {"n": 0}
 
 
-def jacobian_study(graph: PPSGraph, truth, scale: float, seed: int = 0) -> tuple[dict, dict]:
-    """Summary (percentiles per estimator and metric) and per-node arrays."""
+def jacobian_study(graph: PPSGraph, truth, scale: float, seed: int = 0, probe=None, probe_nodes: int = 150,
+                   probe_delta: float = 0.05) -> tuple[dict, dict]:
+    """Summary (percentiles per estimator and metric) and per-node arrays.
+
+    With `probe` (a `pps_drake.probe.SmallMoveProber`), the small-move estimator is measured too, on
+    `probe_nodes` seeded nodes where the palm was seen, beside the paper's estimator on the same nodes.
+    """
     true = true_jacobians(graph, truth, scale)
     true_c = true_centers(graph, truth, scale)
     paper, used = paper_jacobians(graph, scale)
@@ -94,4 +99,20 @@ def jacobian_study(graph: PPSGraph, truth, scale: float, seed: int = 0) -> tuple
                          "output_angle_deg": {k: percentiles(angles[:, j]) for j, k in enumerate("uvd")},
                          "step_error_10px": percentiles(step_error(estimate, true, rng))}
         arrays[f"{name}_rel_frobenius_error"] = rel
+    if probe is not None:
+        seen = np.flatnonzero(np.isfinite(graph.palm_center).all(axis=1))
+        nodes = np.sort(np.random.default_rng(seed).choice(seen, min(probe_nodes, len(seen)), replace=False))
+        frames = probe.frames
+        estimate = np.array([probe.jacobian(graph.q[i], probe_delta) for i in nodes])
+        rel = rel_frobenius_error(estimate, true[nodes])
+        summary["small_moves"] = {
+            "delta_rad": probe_delta, "nodes": int(len(nodes)),
+            "determined_fraction": float(np.isfinite(rel).mean()),
+            "frames_per_node": (probe.frames - frames) / max(len(nodes), 1),
+            "rel_frobenius_error": percentiles(rel),
+            "paper_on_same_nodes_rel_frobenius_error": percentiles(rel_frobenius_error(paper[nodes], true[nodes])),
+            "step_error_10px": percentiles(step_error(estimate, true[nodes], np.random.default_rng(seed + 1))),
+            "paper_on_same_nodes_step_error_10px": percentiles(step_error(paper[nodes], true[nodes],
+                                                                          np.random.default_rng(seed + 1)))}
+        arrays["small_moves_nodes"], arrays["small_moves_jacobian"] = nodes, estimate
     return summary, arrays

@@ -10,6 +10,7 @@ from pps_drake.config import RunConfig, dump_config
 from pps_drake.fileio import write_atomic, write_json
 from pps_drake.graph import PPSGraph
 from pps_drake.ground_truth import GroundTruth
+from pps_drake.probe import SmallMoveProber
 
 from analysis.checks import edge_safety, perception_check
 from analysis.jacobians import jacobian_study
@@ -21,12 +22,13 @@ def run_config_of(graph: PPSGraph) -> RunConfig:
     return yaml_load_typed(schema=RunConfig, data=text) if text else RunConfig()
 
 
-def analyze(graph_path, out_dir, perception_nodes: int = 200) -> dict:
+def analyze(graph_path, out_dir, perception_nodes: int = 200, probe_nodes: int = 150) -> dict:
     graph = PPSGraph.load(graph_path)
     config = run_config_of(graph)
     truth = GroundTruth(config.world)
     scale = reach.depth_scale(graph, truth.fx, config.reach.depth_scale_px_per_m)
-    jacobian, arrays = jacobian_study(graph, truth, scale, seed=config.seed)
+    prober = SmallMoveProber(config, graph.self_model, scale) if probe_nodes else None
+    jacobian, arrays = jacobian_study(graph, truth, scale, seed=config.seed, probe=prober, probe_nodes=probe_nodes)
     edges, safe = edge_safety(graph, truth)
     nodes = np.random.default_rng(config.seed).choice(graph.n_nodes, min(perception_nodes, graph.n_nodes),
                                                       replace=False)
@@ -54,6 +56,14 @@ def markdown(results: dict) -> str:
         r = j[name]["rel_frobenius_error"]
         lines.append(f"| {label} | {r['p10']:.2f} / {r['p50']:.2f} / {r['p90']:.2f} | "
                      f"{j[name]['step_error_10px']['p50']:.2f} |")
+    if "small_moves" in j:
+        m, r = j["small_moves"], j["small_moves"]["rel_frobenius_error"]
+        q = m["paper_on_same_nodes_rel_frobenius_error"]
+        lines.append(f"| small moves off the graph (delta {m['delta_rad']} rad, {m['frames_per_node']:.0f} frames a "
+                     f"node; {m['nodes']} nodes, determined at {m['determined_fraction']:.0%}) | "
+                     f"{r['p10']:.2f} / {r['p50']:.2f} / {r['p90']:.2f} | {m['step_error_10px']['p50']:.2f} |")
+        lines.append(f"| paper's estimator on those nodes | {q['p10']:.2f} / {q['p50']:.2f} / {q['p90']:.2f} | "
+                     f"{m['paper_on_same_nodes_step_error_10px']['p50']:.2f} |")
     lines += ["", f"Edges safe by Drake's collision checker: chain {e['chain_safe_fraction']:.1%}, mu_e rule "
               f"{e['heuristic_safe_fraction']:.1%} ({e['heuristic_unsafe']} unsafe).", "",
               f"Palm percepts at {p['nodes_checked']} nodes: mask IoU against the marker's label median "

@@ -107,7 +107,7 @@ def _reach(args) -> int:
 
 def _analyze(args) -> int:
     from analysis.study import analyze, markdown
-    results = analyze(args.graph, args.out, perception_nodes=args.perception_nodes)
+    results = analyze(args.graph, args.out, perception_nodes=args.perception_nodes, probe_nodes=args.probe_nodes)
     print(markdown(results))
     print(f"wrote {args.out}/analysis.json, analysis_nodes.npz, analysis.md, config.yaml")
     return 0
@@ -178,6 +178,8 @@ def make_parser() -> argparse.ArgumentParser:
     analyze.add_argument("--out", required=True, help="output folder")
     analyze.add_argument("--perception-nodes", type=_count, default=200,
                          help="nodes whose palm percepts are re-rendered and checked (default 200)")
+    analyze.add_argument("--probe-nodes", type=int, default=150,
+                         help="nodes at which the small-move estimator is measured (default 150; 0: skip)")
     analyze.set_defaults(run=_analyze)
 
     info = sub.add_parser("graph-info", help="print the Experiment 1 summary of a saved graph",

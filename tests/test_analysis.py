@@ -2,6 +2,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from analysis.checks import edge_safety, perception_check
 from analysis.jacobians import neighbour_fits, output_angles_deg, rel_frobenius_error, step_error, true_jacobians
@@ -53,3 +54,26 @@ def test_analyze_writes_the_study(small_graph, tmp_path):
     with np.load(tmp_path / "analysis_nodes.npz") as arrays:
         assert arrays["true_jacobian"].shape == arrays["paper_jacobian"].shape == (results["jacobian"]["nodes"], 7, 3)
     assert (tmp_path / "analysis.md").read_text().startswith("# What the agent learned")
+
+
+def test_central_differences_recover_a_linear_map_and_are_second_order():
+    from pps_drake.probe import central_difference_jacobian
+    J = np.random.default_rng(3).normal(0, 20, (7, 3))
+    q0 = np.zeros(7)
+    assert np.allclose(central_difference_jacobian(q0, lambda q: q @ J, 0.05), J)
+    curved = lambda q: q @ J + 3.0 * q[0] ** 3 * np.ones(3)  # d/dq0 at 0 is J[0]; the error is delta^2
+    error = {d: np.abs(central_difference_jacobian(q0, curved, d)[0] - J[0]).max() for d in (0.04, 0.02)}
+    assert error[0.02] == pytest.approx(error[0.04] / 4, rel=1e-6)
+
+
+def test_small_moves_beat_the_paper_estimator(small_graph, truth):
+    from pps_drake import reach
+    from pps_drake.probe import SmallMoveProber
+    from analysis.jacobians import jacobian_study
+    graph, _, config = small_graph
+    scale = reach.depth_scale(graph, truth.fx, 0.0)
+    summary, _ = jacobian_study(graph, truth, scale, probe=SmallMoveProber(config, graph.self_model, scale),
+                                probe_nodes=15)
+    moves = summary["small_moves"]
+    assert moves["rel_frobenius_error"]["p50"] < 0.15
+    assert moves["rel_frobenius_error"]["p50"] < moves["paper_on_same_nodes_rel_frobenius_error"]["p50"] / 3

@@ -6,8 +6,10 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pps_drake"
 # Modules that set up or score experiments may ask Drake for the truth; nothing else may.
 # babble: the rejection sampler is the paper's "manufacturer-provided" safety model, used for nothing else;
 # figures: the ground-truth figures (labelled so); trials: the experimenter, who places blocks, runs the
-# world and scores with ground truth (the agent's choices in it come from reach.py).
-ALLOWED = {"ground_truth", "world", "placement", "snapshot", "cli", "pipeline", "babble", "figures", "trials"}
+# world and scores with ground truth (the agent's choices in it come from reach.py); probe: the agent's
+# small moves, made in the kinematic world, which it senses through colour and depth images only.
+ALLOWED = {"ground_truth", "world", "placement", "snapshot", "cli", "pipeline", "babble", "figures", "trials",
+           "probe"}
 
 
 def imported_modules(path: Path) -> set[str]:

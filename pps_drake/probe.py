@@ -1,0 +1,49 @@
+"""A better local Jacobian: small moves off the graph, observed (the paper's "small moves off the graph").
+
+At a node, the agent moves each joint by +delta and -delta in turn and observes where its palm appears,
+with the palm marker held, as when the graph is built. The central differences of its own palm centres
+give J-hat (7x3, the paper's layout), with errors of second order in delta instead of the neighbourhood's
+first-order curvature over ~1 rad. It costs 14 moves and frames per node.
+"""
+import dataclasses
+
+import numpy as np
+
+from pps_drake.config import RunConfig
+from pps_drake.jacobian import scaled_centers
+from pps_drake.perception import SelfColorModel, perceive_hand
+from pps_drake.world import build_world
+
+
+def central_difference_jacobian(q: np.ndarray, observe, delta: float) -> np.ndarray:
+    """J-hat (7x3) from the observed centres at q + delta e_k and q - delta e_k; NaN rows where either is
+    unseen."""
+    rows = []
+    for k in range(7):
+        step = np.zeros(7)
+        step[k] = delta
+        rows.append((observe(q + step) - observe(q - step)) / (2 * delta))
+    return np.array(rows)
+
+
+class SmallMoveProber:
+    """Makes the probing moves in the kinematic world (with the marker) and perceives the palm centre."""
+
+    def __init__(self, config: RunConfig, self_model: SelfColorModel, scale: float):
+        world_config = dataclasses.replace(config.world, mode="kinematic",
+                                           scene=dataclasses.replace(config.world.scene, blocks=[], palm_marker=True))
+        self.world = build_world(world_config)
+        self.context = self.world.create_context()
+        self.model, self.perception, self.scale = self_model, config.perception, scale
+        self.frames = 0
+
+    def observe(self, q: np.ndarray) -> np.ndarray:
+        self.world.place(self.context, q)
+        rgb = self.world.port("color_image").Eval(self.context).data[:, :, :3]
+        depth = self.world.port("depth_image").Eval(self.context).data[:, :, 0]
+        self.frames += 1
+        return scaled_centers(perceive_hand(np.array(rgb), np.array(depth), self.model, self.perception).palm_center,
+                              self.scale)
+
+    def jacobian(self, q: np.ndarray, delta: float = 0.05) -> np.ndarray:
+        return central_difference_jacobian(np.asarray(q, float), self.observe, delta)
