@@ -99,6 +99,12 @@ def jacobian_study(graph: PPSGraph, truth, scale: float, seed: int = 0, probe=No
                          "output_angle_deg": {k: percentiles(angles[:, j]) for j, k in enumerate("uvd")},
                          "step_error_10px": percentiles(step_error(estimate, true, rng))}
         arrays[f"{name}_rel_frobenius_error"] = rel
+    summary["paper_by_graph_size"] = error_by_graph_size(graph, true, scale)
+    distance = neighbour_distance(graph)
+    summary["paper_by_neighbour_distance"] = error_by_neighbour_distance(arrays["paper_rel_frobenius_error"], distance)
+    summary["paper_by_neighbour_count"] = {label: percentiles(arrays["paper_rel_frobenius_error"][(used >= lo) & (used < hi)])
+                                           for label, lo, hi in (("3-6", 3, 7), ("7-14", 7, 15), ("15+", 15, 10**9))}
+    arrays["neighbour_distance"] = distance
     if probe is not None:
         seen = np.flatnonzero(np.isfinite(graph.palm_center).all(axis=1))
         nodes = np.sort(np.random.default_rng(seed).choice(seen, min(probe_nodes, len(seen)), replace=False))
@@ -116,3 +122,33 @@ def jacobian_study(graph: PPSGraph, truth, scale: float, seed: int = 0, probe=No
                                                                           np.random.default_rng(seed + 1)))}
         arrays["small_moves_nodes"], arrays["small_moves_jacobian"] = nodes, estimate
     return summary, arrays
+
+
+def prefix_graph(graph: PPSGraph, n: int) -> PPSGraph:
+    """The graph an n-node babbling run with the same seed would have built: its first n nodes (the chain is
+    sequential), with the mu_e rule applied anew."""
+    keys = ("palm_masks", "hand_masks", "palm_depth_range", "hand_depth_range", "palm_center", "hand_center")
+    return PPSGraph.from_babbling(graph.q[:n], graph.aperture[:n], {k: getattr(graph, k)[:n] for k in keys},
+                                  graph.image_shape, graph.self_model, graph.meta, home_rgb=graph.home_rgb,
+                                  home_depth=graph.home_depth)
+
+
+def error_by_graph_size(graph: PPSGraph, true: np.ndarray, scale: float, sizes=(500, 1000, 2000)) -> dict:
+    """The paper's estimator's error on graphs of fewer nodes (prefixes of the same babbling run)."""
+    out = {}
+    for n in [s for s in sizes if s < graph.n_nodes] + [graph.n_nodes]:
+        fits, _ = paper_jacobians(prefix_graph(graph, n), scale)
+        out[str(n)] = percentiles(rel_frobenius_error(fits, true[:n]))
+    return out
+
+
+def neighbour_distance(graph: PPSGraph) -> np.ndarray:
+    """Each node's median distance (rad) to its graph neighbours."""
+    adjacency = graph.adjacency()
+    return np.array([np.median(adjacency.data[adjacency.indptr[i]:adjacency.indptr[i + 1]])
+                     if adjacency.indptr[i + 1] > adjacency.indptr[i] else np.nan for i in range(graph.n_nodes)])
+
+
+def error_by_neighbour_distance(rel: np.ndarray, distance: np.ndarray, edges=(0.0, 0.6, 0.8, 1.0, 2.0)) -> dict:
+    return {f"{lo:.1f}-{hi:.1f} rad": percentiles(rel[(distance >= lo) & (distance < hi)])
+            for lo, hi in zip(edges[:-1], edges[1:])}

@@ -41,7 +41,44 @@ def analyze(graph_path, out_dir, perception_nodes: int = 200, probe_nodes: int =
     write_atomic(out / "analysis_nodes.npz", buffer.getvalue())
     write_atomic(out / "analysis.md", markdown(results))
     write_atomic(out / "config.yaml", dump_config(config))
+    figures(arrays, jacobian, out)
     return results
+
+
+def figures(arrays: dict, jacobian: dict, out: Path) -> None:
+    """Error histograms of the estimators, the error against graph size, and against neighbour distance."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4), dpi=110)
+    bins = np.linspace(0, 1.5, 31)
+    for name, key in (("paper's estimator", "paper_rel_frobenius_error"), ("oracle (true centres)", "oracle_rel_frobenius_error")):
+        v = arrays[key]
+        axes[0].hist(v[np.isfinite(v)], bins=bins, alpha=0.5, label=name)
+    if "small_moves_jacobian" in arrays:
+        nodes = arrays["small_moves_nodes"]
+        v = np.linalg.norm(arrays["small_moves_jacobian"] - arrays["true_jacobian"][nodes], axis=(1, 2)) / \
+            np.linalg.norm(arrays["true_jacobian"][nodes], axis=(1, 2))
+        axes[0].hist(v[np.isfinite(v)], bins=bins, alpha=0.7, label="small moves off the graph")
+    axes[0].set_xlabel("relative Frobenius error of J-hat")
+    axes[0].set_ylabel("nodes")
+    axes[0].legend()
+    sizes = jacobian["paper_by_graph_size"]
+    axes[1].plot([int(n) for n in sizes], [sizes[n]["p50"] for n in sizes], "o-", label="median")
+    axes[1].plot([int(n) for n in sizes], [sizes[n]["p90"] for n in sizes], "s--", label="90th percentile")
+    axes[1].set_xlabel("graph size N (prefixes of the same babbling run)")
+    axes[1].set_ylabel("paper's estimator: relative error")
+    axes[1].legend()
+    d, e = arrays["neighbour_distance"], arrays["paper_rel_frobenius_error"]
+    ok = np.isfinite(d) & np.isfinite(e)
+    axes[2].scatter(d[ok], e[ok], s=2, alpha=0.4)
+    axes[2].set_xlabel("median distance to the node's neighbours (rad)")
+    axes[2].set_ylabel("paper's estimator: relative error")
+    axes[2].set_ylim(0, 2)
+    fig.suptitle("Learned local Jacobians against Drake's true image Jacobian (ground truth)")
+    fig.tight_layout()
+    fig.savefig(out / "jacobian_errors.png")
+    plt.close(fig)
 
 
 def markdown(results: dict) -> str:

@@ -54,6 +54,9 @@ def test_analyze_writes_the_study(small_graph, tmp_path):
     with np.load(tmp_path / "analysis_nodes.npz") as arrays:
         assert arrays["true_jacobian"].shape == arrays["paper_jacobian"].shape == (results["jacobian"]["nodes"], 7, 3)
     assert (tmp_path / "analysis.md").read_text().startswith("# What the agent learned")
+    assert (tmp_path / "jacobian_errors.png").stat().st_size > 0
+    assert set(written["jacobian"]) >= {"paper_by_graph_size", "paper_by_neighbour_distance", "paper_by_neighbour_count",
+                                        "small_moves"}
 
 
 def test_central_differences_recover_a_linear_map_and_are_second_order():
