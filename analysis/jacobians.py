@@ -121,6 +121,7 @@ def jacobian_study(graph: PPSGraph, truth, scale: float, seed: int = 0, probe=No
             "paper_on_same_nodes_step_error_10px": percentiles(step_error(paper[nodes], true[nodes],
                                                                           np.random.default_rng(seed + 1)))}
         arrays["small_moves_nodes"], arrays["small_moves_jacobian"] = nodes, estimate
+        summary["end_to_end_step_px"] = end_to_end_steps(graph, paper, probe, scale, seed=seed, delta=probe_delta)
     return summary, arrays
 
 
@@ -152,3 +153,31 @@ def neighbour_distance(graph: PPSGraph) -> np.ndarray:
 def error_by_neighbour_distance(rel: np.ndarray, distance: np.ndarray, edges=(0.0, 0.6, 0.8, 1.0, 2.0)) -> dict:
     return {f"{lo:.1f}-{hi:.1f} rad": percentiles(rel[(distance >= lo) & (distance < hi)])
             for lo, hi in zip(edges[:-1], edges[1:])}
+
+
+def end_to_end_steps(graph: PPSGraph, paper: np.ndarray, probe, scale: float, targets: int = 60, seed: int = 0,
+                     delta: float = 0.05) -> dict:
+    """One eq. 13 step towards a seeded target, measured by rendering the adjusted configuration.
+
+    A target is another node's observed palm centre; the step starts at the node nearest to it in the
+    image (the agent's own choice, as in Exp. 6), and the rendered palm's distance to the target (pixels;
+    d in pixel-equivalent units) is compared before and after, with the paper's and the small-move J-hat.
+    """
+    from pps_drake.jacobian import jacobian_step
+    centers = scaled_centers(graph.palm_center, scale)
+    seen = np.flatnonzero(np.isfinite(centers).all(axis=1) & np.isfinite(paper).all(axis=(1, 2)))
+    rng = np.random.default_rng(seed)
+    rows = {"before": [], "paper": [], "small_moves": []}
+    for j in rng.choice(seen, min(targets, len(seen)), replace=False):
+        others = seen[seen != j]
+        i = others[np.argmin(np.linalg.norm(centers[others] - centers[j], axis=1))]
+        rows["before"].append(np.linalg.norm(centers[i] - centers[j]))
+        for name, J in (("paper", paper[i]), ("small_moves", probe.jacobian(graph.q[i], delta))):
+            if not np.isfinite(J).all():
+                rows[name].append(np.nan)
+                continue
+            reached = probe.observe(jacobian_step(graph.q[i], centers[i], centers[j], J))
+            rows[name].append(np.linalg.norm(reached - centers[j]))
+    return {k: percentiles(np.array(v)) for k, v in rows.items()} | {
+        "step_helped_fraction": {k: float(np.nanmean(np.array(rows[k]) < np.array(rows["before"])))
+                                 for k in ("paper", "small_moves")}}

@@ -101,6 +101,11 @@ def markdown(results: dict) -> str:
                      f"{r['p10']:.2f} / {r['p50']:.2f} / {r['p90']:.2f} | {m['step_error_10px']['p50']:.2f} |")
         lines.append(f"| paper's estimator on those nodes | {q['p10']:.2f} / {q['p50']:.2f} / {q['p90']:.2f} | "
                      f"{m['paper_on_same_nodes_step_error_10px']['p50']:.2f} |")
+    if "end_to_end_step_px" in j:
+        e2e = j["end_to_end_step_px"]
+        lines += ["", f"One eq. 13 step towards seeded targets, rendered: palm-target distance median "
+                      f"{e2e['before']['p50']:.2f} px before; {e2e['paper']['p50']:.2f} px after the paper's step, "
+                      f"{e2e['small_moves']['p50']:.2f} px after the small-move step."]
     lines += ["", f"Edges safe by Drake's collision checker: chain {e['chain_safe_fraction']:.1%}, mu_e rule "
               f"{e['heuristic_safe_fraction']:.1%} ({e['heuristic_unsafe']} unsafe).", "",
               f"Palm percepts at {p['nodes_checked']} nodes: mask IoU against the marker's label median "

@@ -56,7 +56,7 @@ def test_analyze_writes_the_study(small_graph, tmp_path):
     assert (tmp_path / "analysis.md").read_text().startswith("# What the agent learned")
     assert (tmp_path / "jacobian_errors.png").stat().st_size > 0
     assert set(written["jacobian"]) >= {"paper_by_graph_size", "paper_by_neighbour_distance", "paper_by_neighbour_count",
-                                        "small_moves"}
+                                        "small_moves", "end_to_end_step_px"}
 
 
 def test_central_differences_recover_a_linear_map_and_are_second_order():
