@@ -119,6 +119,10 @@ class ReachSettings:
     # "derive it": the camera's focal length over the graph's median palm depth.
     depth_scale_px_per_m: float = 0.0
     distance_thresholds: list[float] = field(default_factory=lambda: [4.0, 8.0, 12.0, 16.0, 24.0, 32.0])
+    # Exp 7's local Jacobian: "paper" (eq. 12, from the graph neighbours) or "small_moves" (pps_drake/probe.py:
+    # central differences of the palm seen with the marker, as probed while the graph is built).
+    jacobian_estimator: str = "paper"
+    probe_delta: float = 0.05  # rad, for "small_moves"
 
 
 @dataclass
@@ -200,6 +204,9 @@ class RunConfig:
             _check(c in BLOCK_COLORS, f"unknown block colour {c!r}; choose from {', '.join(BLOCK_COLORS)}")
         _check(0.0 < r.apparent_change_iou < 1.0, "reach.apparent_change_iou must be within (0, 1)")
         _check(r.depth_scale_px_per_m >= 0.0, "reach.depth_scale_px_per_m must be >= 0 (0: derive it)")
+        _check(r.jacobian_estimator in ("paper", "small_moves"),
+               f"reach.jacobian_estimator must be 'paper' or 'small_moves', not {r.jacobian_estimator!r}")
+        _check(0.0 < r.probe_delta <= 0.5, f"reach.probe_delta must be within (0, 0.5] rad, not {r.probe_delta}")
         return self
 
 

@@ -241,13 +241,25 @@ class ReachExperiments:
                     "distance": float(np.min(distance))}
             if name == "exp6":
                 return n_f, None, info
-            jacobian = local_jacobian(graph, n_f, scale)
+            if self.settings.jacobian_estimator == "small_moves":
+                jacobian = self._prober(scale).jacobian(graph.q[n_f], self.settings.probe_delta)
+                jacobian = jacobian if np.isfinite(jacobian).all() else None
+            else:
+                jacobian = local_jacobian(graph, n_f, scale)
             if jacobian is None:
-                return n_f, None, {**info, "jacobian": "too few neighbours"}
+                return n_f, None, {**info, "jacobian": f"{self.settings.jacobian_estimator}: undetermined"}
             q_star = jacobian_step(graph.q[n_f], centers[n_f], goal, jacobian)
             lower, upper = np.array(graph.meta["joint_lower"]), np.array(graph.meta["joint_upper"])
-            return n_f, np.clip(q_star, lower, upper), {**info, "jacobian": "eq. 13 step"}
+            return n_f, np.clip(q_star, lower, upper), {**info, "jacobian": f"eq. 13 step ({self.settings.jacobian_estimator})"}
         return choose
+
+    def _prober(self, scale: float):
+        """The small-move prober, in its own kinematic world with the marker: the probes the agent makes
+        while building the graph, made here for just the nodes it needs (probing is deterministic)."""
+        if getattr(self, "_small_moves", None) is None:
+            from pps_drake.probe import SmallMoveProber
+            self._small_moves = SmallMoveProber(self.config, self.graph.self_model, scale)
+        return self._small_moves
 
     def _score(self, record: dict, boundary: float, color: str) -> dict:
         """Fig. 7: l a bump seen at the final node, m a bump seen at all, r a real contact that moved it."""
