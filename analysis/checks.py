@@ -5,6 +5,7 @@ import numpy as np
 
 from pps_drake.config import WorldConfig
 from pps_drake.graph import PPSGraph
+from pps_drake.models import HAND_BODIES
 from pps_drake.perception import iou
 from pps_drake.placement import visual_label
 from pps_drake.world import build_world
@@ -31,14 +32,22 @@ def perception_check(graph: PPSGraph, world_config: WorldConfig, truth, nodes: n
                                  scene=dataclasses.replace(world_config.scene, blocks=[], palm_marker=True))
     world = build_world(config)
     label = visual_label(world, world.plant.GetBodyByName("palm_marker", world.models.marker))
+    inspector = world.scene_graph.model_inspector()
+    hand_labels = [label] + [int(inspector.GetPerceptionProperties(g).GetProperty("label", "id"))
+                             for name in HAND_BODIES
+                             for g in world.plant.GetVisualGeometriesForBody(world.plant.GetBodyByName(name))]
     context = world.create_context()
-    scores, errors = [], []
+    scores, hand_scores, errors = [], [], []
     for i in nodes:
         world.place(context, graph.q[i], graph.aperture[i])
-        marker = world.port("label_image").Eval(context).data[:, :, 0] == label
+        labels = world.port("label_image").Eval(context).data[:, :, 0]
+        marker = labels == label
         if marker.sum() >= 10:
             scores.append(iou(graph.palm_mask(i), marker))
+            # The hand mask is the palm and the gripper near it: compare it with the true pixels of the
+            # marker and the hand's bodies (wrist to fingertips).
+            hand_scores.append(iou(graph.hand_mask(i), np.isin(labels, hand_labels)))
         if np.isfinite(graph.palm_center[i]).all():
             errors.append(np.hypot(*(graph.palm_center[i, :2] - truth.palm_uv_depth(graph.q[i])[:2])))
-    return {"nodes_checked": int(len(nodes)), "palm_iou": percentiles(scores),
+    return {"nodes_checked": int(len(nodes)), "palm_iou": percentiles(scores), "hand_iou": percentiles(hand_scores),
             "center_error_px": percentiles(errors)}

@@ -99,6 +99,8 @@ def jacobian_study(graph: PPSGraph, truth, scale: float, seed: int = 0, probe=No
                          "output_angle_deg": {k: percentiles(angles[:, j]) for j, k in enumerate("uvd")},
                          "step_error_10px": percentiles(step_error(estimate, true, rng))}
         arrays[f"{name}_rel_frobenius_error"] = rel
+    summary["rel_frobenius_error"] = summary["paper"]["rel_frobenius_error"]  # the key names
+    summary["oracle_rel_frobenius_error"] = summary["oracle"]["rel_frobenius_error"]
     summary["paper_by_graph_size"] = error_by_graph_size(graph, true, scale)
     distance = neighbour_distance(graph)
     summary["paper_by_neighbour_distance"] = error_by_neighbour_distance(arrays["paper_rel_frobenius_error"], distance)
@@ -122,6 +124,9 @@ def jacobian_study(graph: PPSGraph, truth, scale: float, seed: int = 0, probe=No
                                                                           np.random.default_rng(seed + 1)))}
         arrays["small_moves_nodes"], arrays["small_moves_jacobian"] = nodes, estimate
         summary["end_to_end_step_px"] = end_to_end_steps(graph, paper, probe, scale, seed=seed, delta=probe_delta)
+        summary["step_residual_px"] = {"before": summary["end_to_end_step_px"]["before"],
+                                       "after_paper": summary["end_to_end_step_px"]["paper"],
+                                       "after_small_moves": summary["end_to_end_step_px"]["small_moves"]}
     return summary, arrays
 
 

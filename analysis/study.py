@@ -109,6 +109,7 @@ def markdown(results: dict) -> str:
     lines += ["", f"Edges safe by Drake's collision checker: chain {e['chain_safe_fraction']:.1%}, mu_e rule "
               f"{e['heuristic_safe_fraction']:.1%} ({e['heuristic_unsafe']} unsafe).", "",
               f"Palm percepts at {p['nodes_checked']} nodes: mask IoU against the marker's label median "
-              f"{p['palm_iou'].get('p50', float('nan')):.2f}; centre error median "
+              f"{p['palm_iou'].get('p50', float('nan')):.2f}; hand mask IoU against the hand's labels median "
+              f"{p['hand_iou'].get('p50', float('nan')):.2f}; centre error median "
               f"{p['center_error_px'].get('p50', float('nan')):.2f} px."]
     return "\n".join(lines) + "\n"

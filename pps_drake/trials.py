@@ -157,6 +157,7 @@ class ReachExperiments:
         self.fingerprint = dump_config(config) + f"graph nodes {graph.n_nodes} edges {len(graph.edges)} " \
                                                  f"q-sum {graph.q.sum():.12g}"
         self.records = {"exp2": [], "exp3": [], "exp5": [], "exp6": [], "exp7": []}
+        self._small_moves = None  # the small-move prober, made when Exp 7 first needs it
         if self.checkpoint.exists():
             saved = json.loads(self.checkpoint.read_text())
             if saved.get("schema") != CHECKPOINT_SCHEMA or saved.get("fingerprint") != self.fingerprint:
@@ -256,7 +257,7 @@ class ReachExperiments:
     def _prober(self, scale: float):
         """The small-move prober, in its own kinematic world with the marker: the probes the agent makes
         while building the graph, made here for just the nodes it needs (probing is deterministic)."""
-        if getattr(self, "_small_moves", None) is None:
+        if self._small_moves is None:
             from pps_drake.probe import SmallMoveProber
             self._small_moves = SmallMoveProber(self.config, self.graph.self_model, scale)
         return self._small_moves

@@ -51,6 +51,8 @@ def test_analyze_writes_the_study(small_graph, tmp_path):
     assert set(written) >= {"jacobian", "edges", "perception"}
     assert set(written["jacobian"]["paper"]) >= {"rel_frobenius_error", "step_error_10px", "output_angle_deg"}
     assert set(written["edges"]) >= {"chain_safe_fraction", "heuristic_safe_fraction"}
+    assert set(written["jacobian"]) >= {"rel_frobenius_error", "oracle_rel_frobenius_error", "step_residual_px"}
+    assert set(written["perception"]) >= {"palm_iou", "hand_iou", "center_error_px"}
     with np.load(tmp_path / "analysis_nodes.npz") as arrays:
         assert arrays["true_jacobian"].shape == arrays["paper_jacobian"].shape == (results["jacobian"]["nodes"], 7, 3)
     assert (tmp_path / "analysis.md").read_text().startswith("# What the agent learned")
