@@ -18,11 +18,17 @@ def edge_safety(graph: PPSGraph, truth) -> dict:
     safe = np.array([truth.segment_collision_free(graph.q[i], graph.q[j]) for i, j in graph.edges])
     chain, heuristic = safe[: graph.n_chain_edges], safe[graph.n_chain_edges:]
     unsafe = graph.edges[graph.n_chain_edges:][~heuristic]
+    # What unsafe edges share: how close their lower endpoint brings the palm to the table top.
+    height = np.array([truth.palm_point(q)[2] for q in graph.q]) - truth.config.scene.table_top_z
+    low_end = np.minimum(height[graph.edges[:, 0]], height[graph.edges[:, 1]])[graph.n_chain_edges:]
     return {"chain_safe_fraction": float(chain.mean()), "heuristic_safe_fraction": float(heuristic.mean()),
             "heuristic_unsafe": int((~heuristic).sum()),
             "unsafe_edge_length_median": float(np.median(graph.lengths[graph.n_chain_edges:][~heuristic]))
             if len(unsafe) else None,
             "safe_edge_length_median": float(np.median(graph.lengths[graph.n_chain_edges:][heuristic]))
+            if heuristic.any() else None,
+            "unsafe_lower_palm_height_above_table_median_m": float(np.median(low_end[~heuristic])) if len(unsafe) else None,
+            "safe_lower_palm_height_above_table_median_m": float(np.median(low_end[heuristic]))
             if heuristic.any() else None}, safe
 
 
