@@ -43,7 +43,9 @@ def paper_jacobians(graph: PPSGraph, scale: float) -> tuple[np.ndarray, np.ndarr
 
 
 def oracle_jacobians(graph: PPSGraph, true_c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    return neighbour_fits(graph, true_c)
+    """The same nodes and neighbours as the agent's fit (where it saw its palm), with the true centres."""
+    seen = np.isfinite(graph.palm_center).all(axis=1)
+    return neighbour_fits(graph, np.where(seen[:, None], true_c, np.nan))
 
 
 def rel_frobenius_error(estimate: np.ndarray, true: np.ndarray) -> np.ndarray:
