@@ -1,13 +1,11 @@
 """Other learned things against ground truth: the graph's edges and the agent's palm percepts."""
-import dataclasses
-
 import numpy as np
 
 from pps_drake.config import WorldConfig
 from pps_drake.graph import PPSGraph
 from pps_drake.models import HAND_BODIES
 from pps_drake.perception import iou
-from pps_drake.placement import visual_label
+from pps_drake.placement import visual_label, visual_labels
 from pps_drake.world import build_world
 
 from analysis.jacobians import percentiles
@@ -34,14 +32,9 @@ def edge_safety(graph: PPSGraph, truth) -> dict:
 
 def perception_check(graph: PPSGraph, world_config: WorldConfig, truth, nodes: np.ndarray) -> dict:
     """The stored palm masks and centres against the renderer's label image of the palm marker."""
-    config = dataclasses.replace(world_config, mode="kinematic",
-                                 scene=dataclasses.replace(world_config.scene, blocks=[], palm_marker=True))
-    world = build_world(config)
+    world = build_world(world_config.for_babbling())
     label = visual_label(world, world.plant.GetBodyByName("palm_marker", world.models.marker))
-    inspector = world.scene_graph.model_inspector()
-    hand_labels = [label] + [int(inspector.GetPerceptionProperties(g).GetProperty("label", "id"))
-                             for name in HAND_BODIES
-                             for g in world.plant.GetVisualGeometriesForBody(world.plant.GetBodyByName(name))]
+    hand_labels = [label] + [x for name in HAND_BODIES for x in visual_labels(world, world.plant.GetBodyByName(name))]
     context = world.create_context()
     scores, hand_scores, errors = [], [], []
     for i in nodes:

@@ -148,8 +148,7 @@ def babble(config: RunConfig, out: str | Path, progress_callback: Callable[[int,
     config.validate()
     out = Path(out)
     settings, perception = config.babble, config.perception
-    world_config = dataclasses.replace(config.world, mode="kinematic",
-                                       scene=dataclasses.replace(config.world.scene, blocks=[], palm_marker=True))
+    world_config = config.world.for_babbling()
     fingerprint = run_fingerprint(config)
     checkpoint = checkpoint_path(out)
     state = load_checkpoint(checkpoint, fingerprint) if checkpoint.exists() else BabbleProgress()

@@ -136,6 +136,11 @@ class WorldConfig:
     agent: AgentSettings = field(default_factory=AgentSettings)
     reflex: ReflexSettings = field(default_factory=ReflexSettings)
 
+    def for_babbling(self) -> "WorldConfig":
+        """This world as babbling sees it: kinematic, no blocks, the palm marker held between the fingers."""
+        return dataclasses.replace(self, mode="kinematic",
+                                   scene=dataclasses.replace(self.scene, blocks=[], palm_marker=True))
+
     def validate(self) -> "WorldConfig":
         _check(self.mode in ("kinematic", "dynamic"), f"mode must be 'kinematic' or 'dynamic', not {self.mode!r}")
         _check_len("home_q", self.home_q, 7)

@@ -93,9 +93,15 @@ def sample_unoccluded_placements(world, ground_truth: GroundTruth, rng: np.rando
     raise RuntimeError(f"no unoccluded placement of {colors} found in {max_tries} tries")
 
 
-def visual_label(world, body) -> int:
-    """The render label of a body's (single) visual geometry."""
+def visual_labels(world, body) -> list[int]:
+    """The render labels of a body's visual geometries (as the label image shows them)."""
     inspector = world.scene_graph.model_inspector()
-    (geometry,) = world.plant.GetVisualGeometriesForBody(body)
-    return int(inspector.GetPerceptionProperties(geometry).GetProperty("label", "id"))
+    return [int(inspector.GetPerceptionProperties(g).GetProperty("label", "id"))
+            for g in world.plant.GetVisualGeometriesForBody(body)]
+
+
+def visual_label(world, body) -> int:
+    """The render label of a body with a single visual geometry."""
+    (label,) = visual_labels(world, body)
+    return label
 

@@ -5,8 +5,6 @@ with the palm marker held, as when the graph is built. The central differences o
 give J-hat (7x3, the paper's layout), with errors of second order in delta instead of the neighbourhood's
 first-order curvature over ~1 rad. It costs 14 moves and frames per node.
 """
-import dataclasses
-
 import numpy as np
 
 from pps_drake.config import RunConfig
@@ -30,9 +28,7 @@ class SmallMoveProber:
     """Makes the probing moves in the kinematic world (with the marker) and perceives the palm centre."""
 
     def __init__(self, config: RunConfig, self_model: SelfColorModel, scale: float):
-        world_config = dataclasses.replace(config.world, mode="kinematic",
-                                           scene=dataclasses.replace(config.world.scene, blocks=[], palm_marker=True))
-        self.world = build_world(world_config)
+        self.world = build_world(config.world.for_babbling())
         self.context = self.world.create_context()
         self.model, self.perception, self.scale = self_model, config.perception, scale
         self.frames = 0

@@ -6,16 +6,14 @@ from pps_drake.config import PerceptionSettings, SceneSettings, WorldConfig
 from pps_drake.ground_truth import GroundTruth
 from pps_drake.perception import (SelfColorModel, iou, major_axis, pack_masks, perceive_hand, perceive_objects,
                                   unpack_masks)
-from pps_drake.placement import sample_unoccluded_placements, visual_label
+from pps_drake.placement import sample_unoccluded_placements, visual_label, visual_labels
 from pps_drake.world import build_world
 from conftest import random_valid_configurations
 
 
 def body_labels(world, instance, skip=("torso", "pedestal", "base")):
-    inspector = world.scene_graph.model_inspector()
-    return {int(inspector.GetPerceptionProperties(g).GetProperty("label", "id"))
-            for b in world.plant.GetBodyIndices(instance) if world.plant.get_body(b).name() not in skip
-            for g in world.plant.GetVisualGeometriesForBody(world.plant.get_body(b))}
+    return {label for b in world.plant.GetBodyIndices(instance) if world.plant.get_body(b).name() not in skip
+            for label in visual_labels(world, world.plant.get_body(b))}
 
 
 @pytest.fixture(scope="module")
