@@ -22,7 +22,7 @@ from typing import Callable
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from pps_drake.config import RunConfig, dump_config
+from pps_drake.config import RunConfig, config_fingerprint, dump_config
 from pps_drake.errors import PpsError
 from pps_drake.fileio import write_atomic
 from pps_drake.graph import PPSGraph, read_archive
@@ -135,7 +135,7 @@ def load_checkpoint(path: Path, fingerprint: str) -> BabbleProgress:
 def run_fingerprint(config: RunConfig) -> str:
     """What makes two babbling runs the same run: the config (with its seed), less the checkpoint interval."""
     same = dataclasses.replace(config, babble=dataclasses.replace(config.babble, checkpoint_every=1))
-    return dump_config(same)
+    return config_fingerprint(same, "world", "perception", "babble")
 
 
 def babble(config: RunConfig, out: str | Path, progress_callback: Callable[[int, int], None] | None = None,

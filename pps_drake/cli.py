@@ -105,6 +105,37 @@ def _reach(args) -> int:
     return 0
 
 
+def load_results(folder: str | Path, name: str, command: str) -> dict:
+    """A stage's results file (e.g. reach.json) from its folder, or one clear error."""
+    from pps_drake.errors import PpsError
+    path = Path(folder) / name
+    if not path.is_file():
+        raise PpsError(f"no {name} in {folder}: run `pps-drake {command}` there first")
+    try:
+        return json.loads(path.read_text())
+    except ValueError as e:
+        raise PpsError(f"{path} is not valid JSON ({e}); rerun `pps-drake {command}`") from None
+
+
+def _grasp(args) -> int:
+    from pps_drake.config import load_run_config
+    from pps_drake.graph import PPSGraph
+    from pps_drake.grasp_trials import GraspExperiments, grasp_markdown, write_grasp_outputs
+    reach_results = load_results(args.reach, "reach.json", "reach")
+    config_file = args.config or Path(args.reach) / "config.yaml"
+    config = load_run_config(config_file)
+    graph = PPSGraph.load(args.graph)
+    bars = {}
+
+    def progress(name, done, total):
+        bars.setdefault(name, _Progress(name))(done, total)
+    results = GraspExperiments(config, graph, reach_results, args.out, progress).run()
+    write_grasp_outputs(results, args.out, config)
+    print(grasp_markdown(results))
+    print(f"wrote {args.out}/grasp.json, grasp.md, fig9.png, fig11.png, fig12.png, config.yaml")
+    return 0
+
+
 def _analyze(args) -> int:
     from analysis.study import analyze, markdown
     results = analyze(args.graph, args.out, perception_nodes=args.perception_nodes, probe_nodes=args.probe_nodes)
@@ -168,6 +199,18 @@ def make_parser() -> argparse.ArgumentParser:
     reach.add_argument("--out", required=True, help="output folder")
     reach.add_argument("--config", default=None, help="a RunConfig YAML file (defaults otherwise)")
     reach.set_defaults(run=_reach)
+
+    grasp = sub.add_parser("grasp", help="Experiments 8-12: learn a reliable grasp with the Palmar reflex",
+                           description="Run Experiments 8-12 (paper section 5) in the dynamic world with the Palmar "
+                                       "reflex on, on the reach results of the same graph and placements. Writes "
+                                       "grasp.json, grasp.md, fig9.png, fig11.png, fig12.png and config.yaml; resumes "
+                                       "from its checkpoint.")
+    grasp.add_argument("--graph", required=True, help="the graph file the reach experiments used")
+    grasp.add_argument("--reach", required=True, help="the output folder of `pps-drake reach`")
+    grasp.add_argument("--out", required=True, help="output folder")
+    grasp.add_argument("--config", default=None,
+                       help="a RunConfig YAML file (default: the reach folder's config.yaml, so that seed and world match)")
+    grasp.set_defaults(run=_grasp)
 
     analyze = sub.add_parser("analyze", help="check what the agent learned against Drake's ground truth",
                              description="Compare a saved graph's learned local Jacobians (eq. 12) with Drake's "

@@ -126,6 +126,19 @@ class ReachSettings:
 
 
 @dataclass
+class GraspSettings:
+    """Experiments 8-12: learning a reliable grasp with the Palmar reflex (paper section 5)."""
+    exp9_apertures: list[float] = field(default_factory=lambda: [0.0, 25.0, 50.0, 75.0])  # 100 % is Exp 8's
+    reflex_drop_percent: float = 20.0  # an unbidden aperture drop this large, kept, is a reflex activation
+    # Exp 11: the pre-shape offset of eq. 15 in pixels. 0 means "learn it": the mean image length of the
+    # final motions of the Exp 8 trials that activated the reflex (the paper's 21 px was its own figure).
+    preshape_offset_px: float = 0.0
+    w2_step: float = 0.2  # rad between the wrist angles of Exp 12's linear search
+    w2_max_steps: int = 8  # search at most this many steps each way from the example's own angle
+    exp12_max_rounds: int = 3  # rounds of re-trying with new examples' wrist angles
+
+
+@dataclass
 class WorldConfig:
     mode: str = "kinematic"  # "kinematic" (no dynamics) or "dynamic" (contact physics)
     home_q: list[float] = field(default_factory=lambda: list(HOME_Q))
@@ -187,6 +200,7 @@ class RunConfig:
     perception: PerceptionSettings = field(default_factory=PerceptionSettings)
     babble: BabbleSettings = field(default_factory=BabbleSettings)
     reach: ReachSettings = field(default_factory=ReachSettings)
+    grasp: GraspSettings = field(default_factory=GraspSettings)
 
     def validate(self) -> "RunConfig":
         _check(isinstance(self.seed, int) and self.seed >= 0, f"seed must be a non-negative integer, not {self.seed}")
@@ -212,6 +226,13 @@ class RunConfig:
         _check(r.jacobian_estimator in ("paper", "small_moves"),
                f"reach.jacobian_estimator must be 'paper' or 'small_moves', not {r.jacobian_estimator!r}")
         _check(0.0 < r.probe_delta <= 0.5, f"reach.probe_delta must be within (0, 0.5] rad, not {r.probe_delta}")
+        g = self.grasp
+        _check(all(0.0 <= a < 100.0 for a in g.exp9_apertures) and len(set(g.exp9_apertures)) == len(g.exp9_apertures),
+               f"grasp.exp9_apertures must be distinct values within [0, 100) %, not {g.exp9_apertures}")
+        _check(0.0 < g.reflex_drop_percent < 100.0, "grasp.reflex_drop_percent must be within (0, 100)")
+        _check(g.preshape_offset_px >= 0.0, "grasp.preshape_offset_px must be >= 0 (0: learn it)")
+        _check(0.0 < g.w2_step <= 1.0, f"grasp.w2_step must be within (0, 1] rad, not {g.w2_step}")
+        _check(g.w2_max_steps >= 1 and g.exp12_max_rounds >= 1, "grasp.w2_max_steps and exp12_max_rounds must be >= 1")
         return self
 
 
@@ -239,3 +260,10 @@ def load_run_config(path: str | Path | None = None, **overrides) -> RunConfig:
 
 def dump_config(config) -> str:
     return yaml_dump_typed(config)
+
+
+def config_fingerprint(config: RunConfig, *sections: str) -> str:
+    """The seed and the named sections of a run's config, as text: what a stage's results depend on (a
+    change elsewhere, e.g. to a later stage's settings, leaves an earlier stage's checkpoint valid)."""
+    return f"seed: {config.seed}\n" + "".join(f"{name}:\n{yaml_dump_typed(getattr(config, name))}"
+                                                for name in sections)

@@ -82,3 +82,84 @@ def figure_7(results: dict, paper: dict, path) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+OUTCOME_COLORS = {"grasp": "tab:green", "weak_grasp": "tab:olive", "palmar_bump": "tab:purple", "bump": "tab:orange",
+                  "miss": "tab:grey"}
+
+
+def figure_9(exp9: dict, path) -> None:
+    """Like Fig. 9: for each aperture, the share of Exp 7's trajectories with an observed bump, a real one
+    (ground truth) and a Palmar reflex activation."""
+    apertures = list(exp9["apertures"])
+    rows = [exp9["apertures"][a] for a in apertures]
+    x = np.arange(len(apertures))
+    fig, ax = plt.subplots(figsize=(6.4, 4), dpi=120)
+    for k, (key, label, color) in enumerate([("reach_rate", "bump observed (agent)", "tab:orange"),
+                                             ("ground_truth_reach_rate", "bump real (ground truth)", "gold"),
+                                             ("activation_rate", "Palmar reflex activated (agent)", "tab:purple")]):
+        ax.bar(x + (k - 1) * 0.27, [r[key] for r in rows], 0.25, label=label, color=color)
+    ax.set_xticks(x, [f"{float(a):g} %" for a in apertures])
+    ax.set_xlabel("gripper aperture a during the approach")
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("fraction of trajectories")
+    ax.set_title(f"Exp. 9: aperture against reach and reflex (chosen: {exp9['chosen_aperture']:g} %)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def figure_11(results: dict, path) -> None:
+    """Like Fig. 11: the outcome fractions of every grasp trial set, stacked, with the paper's grasp rates."""
+    from pps_drake.grasp import OUTCOMES
+    from pps_drake.grasp_trials import RESULT_SETS
+    from pps_drake.paper import GRASP_OUTCOMES
+    fig, ax = plt.subplots(figsize=(8, 4.2), dpi=120)
+    x = np.arange(len(RESULT_SETS))
+    bottom = np.zeros(len(RESULT_SETS))
+    for outcome in OUTCOMES:
+        values = np.array([results[name]["outcomes"][outcome] for name in RESULT_SETS])
+        ax.bar(x, values, 0.6, bottom=bottom, label=outcome.replace("_", " "), color=OUTCOME_COLORS[outcome])
+        bottom += values
+    ax.scatter(x, [GRASP_OUTCOMES[name][0] for name in RESULT_SETS], color="k", marker="_", s=500, zorder=3,
+               label="paper: grasp")
+    ax.scatter(x, [results[name]["ground_truth_grasp_rate"] for name in RESULT_SETS], color="w", edgecolor="k",
+               marker="o", s=30, zorder=4, label="ground-truth grasp")
+    ax.set_xticks(x, ["8 (3)", "8 (5)", "8 (6)", "8 (7)", "11", "12"])
+    ax.set_xlabel("experiment (reach policy)")
+    ax.set_ylabel("fraction of trials")
+    ax.set_ylim(0, 1.0)
+    ax.set_title("Grasp outcomes as the agent classified them")
+    ax.legend(fontsize=7, loc="upper left", ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def figure_12(results: dict, config, path) -> None:
+    """Like Fig. 12: the block placements on the table (world x, y from the experimenter's record),
+    coloured by the agent's outcome, one panel per trial set."""
+    from pps_drake.grasp_trials import RESULT_SETS
+    from pps_drake.paper import GRASP_SETS
+    scene = config.world.scene
+    fig, axes = plt.subplots(2, 3, figsize=(10, 6.6), dpi=120, sharex=True, sharey=True)
+    for ax, name in zip(axes.ravel(), RESULT_SETS):
+        for outcome, color in OUTCOME_COLORS.items():
+            xy = np.array([r["placement"][r["target"]][:2] for r in results[name]["records"]
+                           if r["grasp"]["agent"] == outcome]).reshape(-1, 2)
+            ax.scatter(xy[:, 1], xy[:, 0], s=28, color=color, label=outcome.replace("_", " "), edgecolor="k",
+                       linewidths=0.3)
+        ax.scatter([scene.robot_base_xyz[1]], [scene.robot_base_xyz[0]], marker="s", color="k", s=30)
+        ax.set_title(GRASP_SETS[name], fontsize=8)
+        ax.set_aspect("equal")
+        ax.invert_xaxis()  # the robot's left on the right, as seen from behind the robot
+    axes[0, 0].legend(fontsize=6, loc="lower left")
+    for ax in axes[1]:
+        ax.set_xlabel("y (m)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("x (m, away from the robot)")
+    fig.suptitle("Block placements by outcome (positions: experimenter's record)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

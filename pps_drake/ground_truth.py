@@ -200,6 +200,21 @@ class ContactMonitor(LeafSystem):
     def reset(self, context) -> None:
         context.get_mutable_abstract_state(self._log).set_value(ContactLog())
 
+    def touching(self, context) -> dict[str, set]:
+        """Per block colour, the robot bodies in contact with it now."""
+        now: dict[str, set] = {}
+        for robot, block in self._touches(self.get_input_port(0).Eval(context)):
+            now.setdefault(self._block_bodies[block], set()).add(self._robot_bodies[robot])
+        return now
+
+    def _touches(self, results: ContactResults):
+        """(robot body, block body) index pairs in contact."""
+        for a, b in self._pairs(results):
+            if a in self._robot_bodies and b in self._block_bodies:
+                yield a, b
+            elif b in self._robot_bodies and a in self._block_bodies:
+                yield b, a
+
     def _pairs(self, results: ContactResults):
         for i in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(i)
@@ -209,16 +224,12 @@ class ContactMonitor(LeafSystem):
             yield self._geometry_body.get(surface.id_M(), -1), self._geometry_body.get(surface.id_N(), -1)
 
     def _update(self, context, state) -> None:
-        results = self.get_input_port(0).Eval(context)
-        touches = [(a, b) for a, b in self._pairs(results)
-                   if (a in self._robot_bodies and b in self._block_bodies)
-                   or (b in self._robot_bodies and a in self._block_bodies)]
+        touches = list(self._touches(self.get_input_port(0).Eval(context)))
         if not touches:
             return
         log = copy.deepcopy(self.log(context))
         t = context.get_time()
-        for a, b in touches:
-            robot, block = (a, b) if a in self._robot_bodies else (b, a)
+        for robot, block in touches:
             color = self._block_bodies[block]
             log.touched_by.setdefault(color, set()).add(self._robot_bodies[robot])
             log.first_time.setdefault(color, t)

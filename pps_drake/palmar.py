@@ -1,10 +1,12 @@
 """The Palmar reflex arc: a break-beam between the fingertips and the innate reflex that closes the fingers.
 
-The beam is the segment across the pads' gap through the palm point. It is sensed as points every
-2 mm along it: an object breaks the beam when one of them lies inside it (Drake's point-to-shape
-signed distance, exact for boxes). The beam is no geometry, so it touches nothing. (A thin box and
-a box-box distance query would do the same in principle, but Drake's box-box distance is wrong for
-parallel, separated boxes: it reports corner-to-corner distances.)
+The beam runs between the inner faces of the two finger pads, at their centres, so it follows the
+fingers: it is 5.8 cm long with the hand open and 1.6 cm when closed (nothing as wide as a block fits
+then). It is sensed as `BEAM_POINTS` points strictly between the faces: an object breaks the beam when
+one of them lies inside it (Drake's point-to-shape signed distance, exact for boxes). The beam is no
+geometry, so it touches nothing. (A thin box and a box-box distance query would do the same in
+principle, but Drake's box-box distance is wrong for parallel, separated boxes: it reports
+corner-to-corner distances.)
 
 The reflex is not a decision of the agent: while it is enabled, a broken beam latches the fingers
 closed, and the agent only senses the closing through proprioception. The latch releases when the
@@ -12,13 +14,15 @@ agent itself commands a wider aperture than before (an intentional ungrasp).
 """
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import FrameId, GeometryId, QueryObject
+from pydrake.geometry import Box, FrameId, GeometryId, QueryObject
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pps_drake.config import FINGER_STROKE
 
-BEAM_HALF_LENGTH = 0.0275  # m along the fingers' travel (palm y): the open pads' gap is 0.058 m
-BEAM_SPACING = 0.002  # m between sensed points
+PAD_BODIES = ("l_gripper_l_finger_tip", "l_gripper_r_finger_tip")
+BEAM_POINTS = 31  # sensed points between the pads: under 2 mm apart with the hand open
 N_COMMAND = 8  # 7 joint angles + aperture (percent open)
 
 
@@ -36,28 +40,58 @@ def proprioception_matrix() -> np.ndarray:
     return m
 
 
-def beam_points() -> np.ndarray:
-    """(n, 3) points of the beam in the palm frame."""
-    n = int(round(2 * BEAM_HALF_LENGTH / BEAM_SPACING)) + 1
-    return np.column_stack([np.zeros(n), np.linspace(-BEAM_HALF_LENGTH, BEAM_HALF_LENGTH, n), np.zeros(n)])
+def pad_inner_faces(plant: MultibodyPlant, robot: ModelInstanceIndex, inspector) -> list[tuple[FrameId, np.ndarray]]:
+    """For each finger pad: its body's geometry frame and the centre of the pad face that looks at the
+    other pad, in that frame (from the pads' collision boxes, so the beam follows the model)."""
+    bodies = [plant.GetBodyByName(name, robot) for name in PAD_BODIES]
+    context = plant.CreateDefaultContext()
+    centres, normals = [], []
+    for body in bodies:
+        geometry = next(g for g in plant.GetCollisionGeometriesForBody(body)
+                        if isinstance(inspector.GetShape(g), Box))
+        X_BG = inspector.GetPoseInFrame(geometry)
+        half = np.array(inspector.GetShape(geometry).size()) / 2.0
+        centres.append((body, X_BG, half))
+    faces = []
+    for k, (body, X_BG, half) in enumerate(centres):
+        other_body, X_OG, _ = centres[1 - k]
+        X_WB = body.EvalPoseInWorld(context)
+        other_W = other_body.EvalPoseInWorld(context).multiply(X_OG.translation())
+        toward = X_BG.inverse().multiply(X_WB.inverse().multiply(other_W))  # the other pad, in this pad's box
+        axis = int(np.argmin(half))  # the pad's thin direction faces the other pad
+        offset = np.zeros(3)
+        offset[axis] = np.sign(toward[axis]) * half[axis]
+        faces.append((plant.GetBodyFrameIdOrThrow(body.index()), X_BG.multiply(offset)))
+    return faces
+
+
+def beam_fractions() -> np.ndarray:
+    """Where the sensed points lie between the two faces (0 and 1 are the faces themselves, excluded)."""
+    return np.linspace(0.0, 1.0, BEAM_POINTS + 2)[1:-1]
 
 
 class PalmarBeamSensor(LeafSystem):
     """Outputs `palmar_signal` = [1] while any watched geometry crosses the beam, else [0]."""
 
-    def __init__(self, palm_frame: FrameId, watched: list[GeometryId]):
+    def __init__(self, faces: list[tuple[FrameId, np.ndarray]], watched: list[GeometryId]):
         super().__init__()
-        self._palm_frame = palm_frame
+        self._faces = faces
         self._watched = set(watched)
-        self._points = beam_points()
+        self._fractions = beam_fractions()[:, None]
         self.DeclareAbstractInputPort("geometry_query", AbstractValue.Make(QueryObject()))
         self.DeclareVectorOutputPort("palmar_signal", 1, self._calc_signal)
+
+    def beam_points(self, query: QueryObject) -> np.ndarray:
+        """(BEAM_POINTS, 3) world points of the beam."""
+        (frame_a, p_a), (frame_b, p_b) = self._faces
+        a = query.GetPoseInWorld(frame_a).multiply(p_a)
+        b = query.GetPoseInWorld(frame_b).multiply(p_b)
+        return a + self._fractions * (b - a)
 
     def beam_broken(self, query: QueryObject) -> bool:
         if not self._watched:
             return False
-        X_WP = query.GetPoseInWorld(self._palm_frame)
-        for p_W in X_WP.multiply(self._points.T).T:
+        for p_W in self.beam_points(query):
             if any(r.id_G in self._watched and r.distance < 0.0
                    for r in query.ComputeSignedDistanceToPoint(p_W, threshold=0.0)):
                 return True

@@ -7,25 +7,56 @@ and it sees only its own percepts.
 """
 import dataclasses
 import json
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
+from pydrake.math import RollPitchYaw
 from pydrake.systems.analysis import Simulator
 
-from pps_drake.config import RunConfig, dump_config
+from pps_drake.camera import camera_intrinsics
+from pps_drake.config import RunConfig, config_fingerprint, dump_config
 from pps_drake.errors import PpsError
 from pps_drake.fileio import write_json
 from pps_drake.graph import PPSGraph
 from pps_drake.ground_truth import GroundTruth
 from pps_drake.jacobian import jacobian_step, local_jacobian, scaled_centers
 from pps_drake.models import HAND_BODIES
-from pps_drake.perception import iou, object_mask_by_hue, pack_masks, perceive_objects, unpack_masks
+from pps_drake.grasp import return_intersections, with_wrist
+from pps_drake.palmar import PAD_BODIES
+from pps_drake.perception import (depth_range, iou, object_mask_by_hue, pack_masks, perceive_objects,
+                                  unpack_masks)
 from pps_drake.placement import sample_unoccluded_placements
 from pps_drake import reach
 from pps_drake.world import build_world, follow_path
 
 CHECKPOINT_SCHEMA = "pps_drake.reach-checkpoint/1"
+
+
+@dataclass
+class Plan:
+    """A trajectory from home: the graph path, then configurations that are not graph nodes (`extra`:
+    the eq. 13 final configuration q_f*, or the pre-shape q_p* and q_f* of eq. 15). With `replace_last`
+    the extra configurations take the place of the path's last node. `w2`, if set, replaces the last
+    wrist angle at every waypoint (Exp. 12)."""
+    path: list[int]
+    n_f: int
+    extra: list = field(default_factory=list)
+    replace_last: bool = False
+    q_f_star: np.ndarray | None = None
+    w2: float | None = None
+    info: dict = field(default_factory=dict)
+    target_color: str | None = "red"
+
+    def waypoints(self, graph: PPSGraph) -> tuple[list[np.ndarray], list[int]]:
+        """The configurations to visit after home, and the graph node of each (-1 for extra ones)."""
+        nodes = list(self.path[1:-1] if self.replace_last else self.path[1:])
+        configurations = [graph.q[n] for n in nodes] + [np.asarray(q, float) for q in self.extra]
+        nodes += [-1] * len(self.extra)
+        if self.w2 is not None:
+            configurations = list(with_wrist(np.array(configurations).reshape(-1, 7), self.w2))
+        return configurations, nodes
 
 
 class ReachWorld:
@@ -44,7 +75,8 @@ class ReachWorld:
         self.graph = graph
         self.perception = config.perception
         self.settings = config.reach
-        self.scale = reach.depth_scale(graph, self.truth.fx, config.reach.depth_scale_px_per_m)
+        self.scale = reach.depth_scale(graph, camera_intrinsics(self.config.camera)[0],
+                                         config.reach.depth_scale_px_per_m)
 
     def place_blocks(self, rng: np.random.Generator, colors: list[str] | None = None) -> dict:
         return sample_unoccluded_placements(self.world, self.truth, rng, colors)
@@ -56,12 +88,27 @@ class ReachWorld:
             raise PpsError("the agent did not reach a waypoint in time")
         return self.frames[-1]
 
-    def trial(self, poses: dict, choose: Callable, aperture: float = 100.0) -> dict:
-        """One trajectory: perceive at home, let `choose(objects)` pick (n_f, q_f*, info), go, return home.
+    def plan(self, choice) -> Plan:
+        """A `Plan` from a policy's choice: a Plan, or (n_f, q_f* or None, info) for a reach to n_f."""
+        if isinstance(choice, Plan):
+            return choice
+        n_f, q_final, info = choice
+        graph = self.graph
+        path = graph.shortest_path(graph.home, n_f) if n_f != graph.home else [graph.home]
+        if q_final is None:
+            return Plan(path=path, n_f=int(n_f), info=info)
+        return Plan(path=path, n_f=int(n_f), extra=[np.asarray(q_final, float)], replace_last=len(path) > 1,
+                    q_f_star=np.asarray(q_final, float), info=info)
 
-        At each node the agent compares every object's mask with its initial one; an apparent change (IOU
-        under `apparent_change_iou`) or arriving at the end sends it straight home along the path. If home
-        does not confirm the change (an occlusion), the trajectory runs again, past that node.
+    def trial(self, poses: dict, choose: Callable, aperture: float = 100.0) -> dict:
+        """One trajectory: perceive at home, let `choose(objects)` plan it (a `Plan`, or (n_f, q_f*, info)),
+        go, and return home the way it came.
+
+        At each waypoint the agent compares every object's mask with its initial one; an apparent change
+        (IOU under `apparent_change_iou`) or arriving at the end sends it back home along the path. If home
+        does not confirm the change (an occlusion), the trajectory runs again, past that waypoint. Every
+        percept's aperture is kept (the Palmar reflex is sensed through it), and on the last way home the
+        target's mask and depth range at each graph node (the grasp check of section 5.1.1).
         """
         graph, world = self.graph, self.world
         home_q = graph.q[graph.home]
@@ -72,26 +119,30 @@ class ReachWorld:
         objects = perceive_objects(start.rgb, start.depth, graph.self_model, self.perception)
         hues = [o.hue for o in objects]
         initial = [o.mask for o in objects]
-        n_f, q_final, info = choose(objects)
-        path = graph.shortest_path(graph.home, n_f) if n_f != graph.home else [graph.home]
-        waypoints = [graph.q[n] for n in path[1:]]
-        if q_final is not None:
-            waypoints = (waypoints[:-1] if waypoints else []) + [np.asarray(q_final, float)]
+        plan = self.plan(choose(objects))
+        waypoints, nodes = plan.waypoints(graph)
         last = len(waypoints)
-        skip, occlusions, stop, triggered = 0, 0, 0, None
+        skip, occlusions = 0, 0
+        apertures = [float(start.q[7])]
         while True:
             stop, triggered = last, None
             for k, q in enumerate(waypoints, start=1):
                 percept = self._go(q, aperture)
+                apertures.append(float(percept.q[7]))
                 if k <= skip:
                     continue
                 current = [object_mask_by_hue(percept.rgb, graph.self_model, h, self.perception) for h in hues]
                 if any(iou(a, b) < self.settings.apparent_change_iou for a, b in zip(initial, current)):
                     stop, triggered = k, k
                     break
-            back = [graph.q[n] for n in path[:stop]][::-1] if last else [home_q]
-            for q in back:
+            back = [(q, n) for q, n in zip(waypoints[:max(stop - 1, 0)], nodes[:max(stop - 1, 0)])][::-1]
+            back.append((home_q, graph.home))
+            way_home = []
+            for q, n in back:
                 final_percept = self._go(q, aperture)
+                apertures.append(float(final_percept.q[7]))
+                if n >= 0 and hues:
+                    way_home.append((n, final_percept, self._held_truth(plan.target_color)))
             final = [object_mask_by_hue(final_percept.rgb, graph.self_model, h, self.perception) for h in hues]
             ious = [iou(a, b) for a, b in zip(initial, final)]
             confirmed = any(v < self.settings.apparent_change_iou for v in ious)
@@ -100,9 +151,30 @@ class ReachWorld:
                 skip = triggered
                 continue
             break
-        return self._record(poses, objects, path, n_f, q_final, info, last, stop, triggered, occlusions, ious)
+        reflex_truth = bool(world.port("reflex_active").Eval(self.context)[0] > 0.5)  # the latch holds to the end
+        record = self._record(poses, objects, plan, last, stop, triggered, occlusions, ious)
+        record["apertures"] = apertures
+        record["commanded_aperture"] = float(aperture)
+        record["reflex_active_truth"] = reflex_truth
+        record["return_nodes"] = [n for n, _, _ in way_home]
+        if hues:  # the first object is the target
+            masks = np.array([object_mask_by_hue(p.rgb, graph.self_model, hues[0], self.perception)
+                              for _, p, _ in way_home])
+            ranges = np.array([depth_range(m, p.depth) for m, (_, p, _) in zip(masks, way_home)])
+            meets = return_intersections(graph, record["return_nodes"], masks, ranges) if len(way_home) else []
+            record["return_hand_meets"] = [bool(v) for v in meets]
+            record["return_held_truth"] = [h for _, _, h in way_home]
+        return record
 
-    def _record(self, poses, objects, path, n_f, q_final, info, last, stop, triggered, occlusions, ious) -> dict:
+    def _held_truth(self, color: str | None) -> bool:
+        """Ground truth: both finger pads touch the block now (scoring only)."""
+        if color is None:
+            return False
+        monitor = self.world.contact_monitor
+        touching = monitor.touching(monitor.GetMyContextFromRoot(self.context)).get(color, set())
+        return set(PAD_BODIES) <= touching
+
+    def _record(self, poses, objects, plan, last, stop, triggered, occlusions, ious) -> dict:
         monitor = self.world.contact_monitor
         log = monitor.log(monitor.GetMyContextFromRoot(self.context))
         after = self.world.block_poses(self.context)
@@ -115,8 +187,13 @@ class ReachWorld:
                             "touched_by": sorted(log.touched_by.get(color, set())), "moved_m": moved_m,
                             "tilt_deg": tilt,
                             "moved": moved_m > self.settings.moved_threshold_m or tilt > 5.0}
-        return {"placement": {c: X.translation().tolist() for c, X in poses.items()}, "path": path, "n_f": int(n_f),
-                "q_f_star": None if q_final is None else np.asarray(q_final).tolist(), "info": info,
+        path = plan.path
+        return {"placement": {c: X.translation().tolist() for c, X in poses.items()},
+                "placement_yaw": {c: float(RollPitchYaw(X.rotation()).yaw_angle()) for c, X in poses.items()},
+                "path": path, "n_f": plan.n_f,
+                "q_f_star": None if plan.q_f_star is None else np.asarray(plan.q_f_star).tolist(),
+                "extra": [np.asarray(q).tolist() for q in plan.extra], "replace_last": plan.replace_last,
+                "w2": plan.w2, "info": plan.info,
                 "n_waypoints": last, "executed_path": path[: stop + 1], "stop_index": stop,
                 "change_seen_at": triggered, "occlusion_reruns": occlusions,
                 "object_hues": [o.hue for o in objects], "ious": ious,
@@ -145,6 +222,33 @@ def exp2_observations(graph: PPSGraph, trajectories: list[dict], boundary: float
     return out
 
 
+class JacobianSource:
+    """J-hat(n) by the configured estimator: "paper" (eq. 12, from the graph) or "small_moves" (a prober in
+    its own kinematic world with the marker: the probes the agent makes while building the graph, made
+    here for just the nodes it needs; probing is deterministic)."""
+
+    def __init__(self, config: RunConfig, graph: PPSGraph):
+        self.config, self.graph = config, graph
+        self.scale = reach.depth_scale(graph, camera_intrinsics(config.world.camera)[0],
+                                         config.reach.depth_scale_px_per_m)
+        self._prober = None
+        self.lower, self.upper = np.array(graph.meta["joint_lower"]), np.array(graph.meta["joint_upper"])
+
+    def __call__(self, n: int) -> np.ndarray | None:
+        settings = self.config.reach
+        if settings.jacobian_estimator == "paper":
+            return local_jacobian(self.graph, n, self.scale)
+        if self._prober is None:
+            from pps_drake.probe import SmallMoveProber
+            self._prober = SmallMoveProber(self.config, self.graph.self_model, self.scale)
+        jacobian = self._prober.jacobian(self.graph.q[n], settings.probe_delta)
+        return jacobian if np.isfinite(jacobian).all() else None
+
+    def clip(self, q: np.ndarray) -> np.ndarray:
+        """Within the joint limits the agent saw while babbling."""
+        return np.clip(q, self.lower, self.upper)
+
+
 class ReachExperiments:
     """Experiments 2-7 in order, each trial checkpointed in DIR/reach.checkpoint.json."""
 
@@ -154,10 +258,10 @@ class ReachExperiments:
         self.settings = config.reach
         self.progress = progress or (lambda *a: None)
         self.checkpoint = self.out / "reach.checkpoint.json"
-        self.fingerprint = dump_config(config) + f"graph nodes {graph.n_nodes} edges {len(graph.edges)} " \
+        self.fingerprint = config_fingerprint(config, "world", "perception", "reach") + f"graph nodes {graph.n_nodes} edges {len(graph.edges)} " \
                                                  f"q-sum {graph.q.sum():.12g}"
         self.records = {"exp2": [], "exp3": [], "exp5": [], "exp6": [], "exp7": []}
-        self._small_moves = None  # the small-move prober, made when Exp 7 first needs it
+        self._jacobians = JacobianSource(config, graph)
         if self.checkpoint.exists():
             saved = json.loads(self.checkpoint.read_text())
             if saved.get("schema") != CHECKPOINT_SCHEMA or saved.get("fingerprint") != self.fingerprint:
@@ -242,25 +346,12 @@ class ReachExperiments:
                     "distance": float(np.min(distance))}
             if name == "exp6":
                 return n_f, None, info
-            if self.settings.jacobian_estimator == "small_moves":
-                jacobian = self._prober(scale).jacobian(graph.q[n_f], self.settings.probe_delta)
-                jacobian = jacobian if np.isfinite(jacobian).all() else None
-            else:
-                jacobian = local_jacobian(graph, n_f, scale)
+            jacobian = self._jacobians(n_f)
             if jacobian is None:
                 return n_f, None, {**info, "jacobian": f"{self.settings.jacobian_estimator}: undetermined"}
             q_star = jacobian_step(graph.q[n_f], centers[n_f], goal, jacobian)
-            lower, upper = np.array(graph.meta["joint_lower"]), np.array(graph.meta["joint_upper"])
-            return n_f, np.clip(q_star, lower, upper), {**info, "jacobian": f"eq. 13 step ({self.settings.jacobian_estimator})"}
+            return n_f, self._jacobians.clip(q_star), {**info, "jacobian": f"eq. 13 step ({self.settings.jacobian_estimator})"}
         return choose
-
-    def _prober(self, scale: float):
-        """The small-move prober, in its own kinematic world with the marker: the probes the agent makes
-        while building the graph, made here for just the nodes it needs (probing is deterministic)."""
-        if self._small_moves is None:
-            from pps_drake.probe import SmallMoveProber
-            self._small_moves = SmallMoveProber(self.config, self.graph.self_model, scale)
-        return self._small_moves
 
     def _score(self, record: dict, boundary: float, color: str) -> dict:
         """Fig. 7: l a bump seen at the final node, m a bump seen at all, r a real contact that moved it."""

@@ -30,8 +30,9 @@ from pps_drake.agent import Agent
 from pps_drake.camera import RENDERER, camera_config, camera_pose
 from pps_drake.config import WorldConfig
 from pps_drake.ground_truth import ContactMonitor
-from pps_drake.models import PALM_FRAME, SceneModels, add_scene, robot_joints
-from pps_drake.palmar import PalmarBeamSensor, PalmarReflex, fingers_from_aperture, proprioception_matrix
+from pps_drake.models import SceneModels, add_scene, robot_joints
+from pps_drake.palmar import (PalmarBeamSensor, PalmarReflex, fingers_from_aperture, pad_inner_faces,
+                              proprioception_matrix)
 
 # ---- systems of the kinematic mode ------------------------------------------------------------------
 class KinematicPlacement(LeafSystem):
@@ -219,8 +220,8 @@ def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False
 
     block_geometries = [g for m in models.blocks.values() for b in plant.GetBodyIndices(m)
                         for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))]
-    palm_frame = plant.GetBodyFrameIdOrThrow(plant.GetBodyByName(PALM_FRAME, models.robot).index())
-    beam = builder.AddSystem(PalmarBeamSensor(palm_frame, block_geometries))
+    faces = pad_inner_faces(plant, models.robot, scene_graph.model_inspector())
+    beam = builder.AddSystem(PalmarBeamSensor(faces, block_geometries))
     beam.set_name("palmar_beam")
     builder.Connect(scene_graph.get_query_output_port(), beam.get_input_port(0))
 

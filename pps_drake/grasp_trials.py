@@ -1,0 +1,385 @@
+"""Running the grasp experiments in the dynamic world, reflex on: the experimenter's side of Exps 8-12.
+
+The same single-block placements as the reach experiments (regenerated from the seed and checked
+against the reach results). Each trial's outcome is classified by the agent from its own senses
+(`grasp.py`); Drake's ground truth (the reflex latch, both finger pads touching the block at each node
+of the way home, the block moved by the robot) is recorded beside it and scored against it, never shown
+to the agent. Every trial is checkpointed under a key in DIR/grasp.checkpoint.json, so an interrupted
+run resumes with the trial it was in.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from pps_drake import grasp, reach
+from pps_drake.config import RunConfig, config_fingerprint, dump_config
+from pps_drake.errors import PpsError
+from pps_drake.fileio import write_atomic, write_json
+from pps_drake.graph import PPSGraph
+from pps_drake.jacobian import jacobian_step, scaled_centers
+from pps_drake.trials import JacobianSource, Plan, ReachWorld
+
+CHECKPOINT_SCHEMA = "pps_drake.grasp-checkpoint/1"
+REACH_SETS = ("exp3", "exp5", "exp6", "exp7")
+RESULT_SETS = ("exp8_exp3", "exp8_exp5", "exp8_exp6", "exp8_exp7", "exp11", "exp12")
+
+
+def replay_plan(record: dict) -> Plan:
+    """The planned trajectory of a reach trial, to repeat it (Exp. 8)."""
+    q_final = record.get("q_f_star")
+    path = [int(n) for n in record["path"]]
+    if q_final is None:
+        return Plan(path=path, n_f=int(record["n_f"]), info=record.get("info", {}))
+    return Plan(path=path, n_f=int(record["n_f"]), extra=[np.asarray(q_final, float)],
+                replace_last=len(path) > 1, q_f_star=np.asarray(q_final, float), info=record.get("info", {}))
+
+
+def score(record: dict, boundary: float, drop_percent: float, color: str) -> dict:
+    """The agent's outcome from its senses, and the ground truth's, side by side (section 5.1.1)."""
+    apertures = np.asarray(record["apertures"], float)
+    activated = grasp.reflex_activated(apertures, np.full(len(apertures), record["commanded_aperture"]),
+                                       drop_percent)
+    changed = bool(record["ious"]) and bool(record["ious"][0] < boundary)
+    agent = grasp.classify_outcome(activated, changed, record.get("return_hand_meets", []))
+    t = record["ground_truth"][color]
+    truth = grasp.classify_outcome(record["reflex_active_truth"], t["robot_contact"] and t["moved"],
+                                   record.get("return_held_truth", []))
+    return {"agent": agent, "truth": truth, "activated": activated, "changed": changed,
+            "activated_truth": record["reflex_active_truth"], "agrees": agent == truth}
+
+
+def summarize(records: list[dict]) -> dict:
+    """Outcome fractions (the agent's), the ground-truth grasp rate, activation rates and agreement."""
+    n = max(len(records), 1)
+    return {"trials": len(records),
+            "outcomes": grasp.outcome_fractions([r["grasp"]["agent"] for r in records]),
+            "truth_outcomes": grasp.outcome_fractions([r["grasp"]["truth"] for r in records]),
+            "ground_truth_grasp_rate": sum(r["grasp"]["truth"] == "grasp" for r in records) / n,
+            "activation_rate": sum(r["grasp"]["activated"] for r in records) / n,
+            "reach_rate": sum(r["grasp"]["agent"] != "miss" for r in records) / n,
+            "ground_truth_reach_rate": sum(r["ground_truth"][r["target"]]["robot_contact"]
+                                           and r["ground_truth"][r["target"]]["moved"] for r in records) / n,
+            "agreement": sum(r["grasp"]["agrees"] for r in records) / n,
+            "disagreements": [{"trial": r["key"], "agent": r["grasp"]["agent"], "truth": r["grasp"]["truth"]}
+                              for r in records if not r["grasp"]["agrees"]]}
+
+
+class GraspExperiments:
+    """Experiments 8-12 in order, on the reach results of the same graph, seed and world."""
+
+    def __init__(self, config: RunConfig, graph: PPSGraph, reach_results: dict, out_dir: str | Path,
+                 progress: Callable[[str, int, int], None] | None = None):
+        config.validate()
+        self.config, self.graph, self.reach, self.out = config, graph, reach_results, Path(out_dir)
+        self.settings = config.grasp
+        self.color = config.reach.target_block
+        self.progress = progress or (lambda *a: None)
+        missing = [k for k in ("exp2", "exp4", *REACH_SETS) if k not in reach_results]
+        if missing:
+            raise PpsError(f"the reach results lack {', '.join(missing)}: run `pps-drake reach` to the end first")
+        self.trials = len(reach_results["exp7"]["trials"])
+        for name in REACH_SETS:
+            for record in reach_results[name]["trials"]:
+                if max(record["path"]) >= graph.n_nodes:
+                    raise PpsError("the reach results were made on another graph (a path leaves this graph)")
+        digest = hashlib.sha256(json.dumps([[t["path"], t.get("q_f_star")] for k in REACH_SETS
+                                            for t in reach_results[k]["trials"]]).encode()).hexdigest()
+        self.fingerprint = (config_fingerprint(config, "world", "perception", "reach", "grasp")
+                            + f"graph nodes {graph.n_nodes} q-sum {graph.q.sum():.12g} reach {digest}")
+        self.checkpoint = self.out / "grasp.checkpoint.json"
+        self.records: dict[str, dict] = {}
+        if self.checkpoint.exists():
+            try:
+                saved = json.loads(self.checkpoint.read_text())
+            except (OSError, ValueError) as e:
+                raise PpsError(f"checkpoint {self.checkpoint} is unreadable ({e}); delete it to start over") from None
+            if saved.get("schema") != CHECKPOINT_SCHEMA or saved.get("fingerprint") != self.fingerprint:
+                raise PpsError(f"checkpoint {self.checkpoint} belongs to another run (config, seed, graph or "
+                               "reach results); delete it to start over")
+            self.records = saved["records"]
+        self.boundary = reach_results["exp2"]["learned_boundary"]
+        self._world: ReachWorld | None = None
+        self._poses: dict[int, dict] = {}
+
+    # ---- plumbing --------------------------------------------------------------------------------------
+    @property
+    def world(self) -> ReachWorld:
+        if self._world is None:
+            self._world = ReachWorld(self.config, self.graph, [self.color], reflex=True)
+        return self._world
+
+    def poses(self, i: int) -> dict:
+        """Placement i, as the reach experiments drew it (the same rng key), checked against their record."""
+        if i not in self._poses:
+            poses = self.world.place_blocks(np.random.default_rng([self.config.seed, 1, i]))
+            recorded = np.array(self.reach["exp7"]["trials"][i]["placement"][self.color])
+            if not np.allclose(poses[self.color].translation(), recorded, atol=1e-9):
+                raise PpsError(f"placement {i} differs from the reach results' (another seed or world config?)")
+            self._poses[i] = poses
+        return self._poses[i]
+
+    def _trial(self, key: str, i: int, plan: Plan | Callable, aperture: float = 100.0) -> dict:
+        """Run (or recall from the checkpoint) one trial on placement i."""
+        if key not in self.records:
+            choose = plan if callable(plan) else (lambda objects: plan)
+            record = self.world.trial(self.poses(i), choose, aperture)
+            record.pop("object_masks", None)
+            record.update(key=key, placement_index=i, target=self.color)
+            record["grasp"] = score(record, self.boundary, self.settings.reflex_drop_percent, self.color)
+            self.records[key] = record
+            write_json(self.checkpoint, {"schema": CHECKPOINT_SCHEMA, "fingerprint": self.fingerprint,
+                                         "records": self.records})
+        return self.records[key]
+
+    def _set(self, name: str, make: Callable[[int], tuple[Plan | Callable, float]]) -> list[dict]:
+        out = []
+        for i in range(self.trials):
+            plan, aperture = make(i)
+            out.append(self._trial(f"{name}/{i}", i, plan, aperture))
+            self.progress(name, i + 1, self.trials)
+        return out
+
+    # ---- the experiments -------------------------------------------------------------------------------
+    def run(self) -> dict:
+        results = {}
+        # Exp 8: the reach trajectories of Exps 3, 5, 6, 7 again, with the reflex on.
+        for name in REACH_SETS:
+            trials = self.reach[name]["trials"]
+            results[f"exp8_{name}"] = self._set(f"exp8_{name}", lambda i: (replay_plan(trials[i]), 100.0))
+        # Exp 9: Exp 7's trajectories with narrower apertures (100 % is Exp 8's).
+        exp9 = {100.0: results["exp8_exp7"]}
+        for a in self.settings.exp9_apertures:
+            exp9[float(a)] = self._set(f"exp9_{a:g}", lambda i: (replay_plan(self.reach["exp7"]["trials"][i]), a))
+        rates = {a: summarize(r)["activation_rate"] for a, r in exp9.items()}
+        aperture = grasp.choose_aperture(rates)
+        # Exp 10: cosine similarities of eq. 14's vectors against the activations of Exp 8 (Exp 7's reaches).
+        vectors = [self._vectors(r) for r in results["exp8_exp7"]]
+        activated = [r["grasp"]["activated"] for r in results["exp8_exp7"]]
+        tables = grasp.cosine_tables(vectors, activated)
+        criterion = grasp.approach_criterion(tables)
+        offset = self._preshape_offset(results)
+        # Exp 11: aligned n_f, q_f* by eq. 13, pre-shape q_p* by eq. 15.
+        planner = Exp11Planner(self.config, self.graph, self.reach["exp4"]["chosen"], criterion, offset)
+        results["exp11"] = self._set("exp11", lambda i: (planner.choose, aperture))
+        # Exp 12: the wrist angle w2 copied from the nearest successful grasp.
+        exp12, examples, rounds = self._exp12(results["exp11"], aperture)
+        results["exp12"] = exp12
+        return self._results(results, exp9, rates, aperture, tables, criterion, offset, examples, rounds)
+
+    def _vectors(self, record: dict) -> dict:
+        path = record["path"]
+        n_f = int(record["n_f"])
+        n_p = int(path[-2]) if len(path) >= 2 else n_f
+        target = record["objects"][0] if record["objects"] else None
+        if target is None:
+            return {v: np.full(2, np.nan) for v in grasp.VECTORS}
+        return grasp.approach_vectors(self.graph, n_p, n_f, np.array(target["center"]), np.array(target["axis"]))
+
+    def _preshape_offset(self, results: dict) -> dict:
+        """Eq. 15's offset: as configured, or the mean final-motion length of every Exp 8 activation."""
+        lengths = []
+        for name in REACH_SETS:
+            for r in results[f"exp8_{name}"]:
+                if r["grasp"]["activated"] and len(r["path"]) >= 2 and r["objects"]:
+                    target = np.array(r["objects"][0]["center"]) if r["q_f_star"] is not None else None
+                    lengths.append(grasp.final_motion_length(self.graph, r["path"][-2], r["n_f"], target))
+        lengths = [v for v in lengths if np.isfinite(v)]
+        if self.settings.preshape_offset_px > 0:
+            return {"px": self.settings.preshape_offset_px, "source": "configured", "activations": len(lengths)}
+        if not lengths:
+            return {"px": 0.0, "source": "no activation in Exp 8: no pre-shape", "activations": 0}
+        return {"px": float(np.mean(lengths)), "source": "mean final motion of the Exp 8 activations",
+                "activations": len(lengths)}
+
+    def _exp12(self, exp11: list[dict], aperture: float):
+        """Exp 12: a linear w2 search around each successful grasp, then every trial with the ideal w2 of
+        its nearest example; again while new successes (new examples) change a failing trial's nearest."""
+        examples: list[dict] = []
+        current = dict(enumerate(exp11))
+        assigned: dict[int, int] = {}
+        rounds = []
+        for round_index in range(self.settings.exp12_max_rounds):
+            have = {e["placement_index"] for e in examples}
+            for i, record in current.items():
+                if record["grasp"]["agent"] == "grasp" and i not in have:
+                    examples.append(self._w2_search(record, aperture))
+            if not examples:
+                break
+            nearest = {i: grasp.nearest_example(self._final_q(exp11[i]), examples) for i in current}
+            redo = [i for i in current if i not in assigned
+                    or (current[i]["grasp"]["agent"] != "grasp" and nearest[i] != assigned[i])]
+            if not redo:
+                break
+            for k, i in enumerate(redo):
+                example = examples[nearest[i]]
+                plan = replay_plan_of(exp11[i])
+                plan.w2 = example["ideal_w2"]
+                plan.info = {**plan.info, "w2_example": example["source"], "w2": example["ideal_w2"]}
+                current[i] = self._trial(f"exp12/round{round_index}/{i}", i, plan, aperture)
+                assigned[i] = nearest[i]
+                self.progress(f"exp12 round {round_index}", k + 1, len(redo))
+            rounds.append({"round": round_index, "retried": len(redo), "examples": len(examples),
+                           "grasps": sum(r["grasp"]["agent"] == "grasp" for r in current.values())})
+        if not examples:  # nothing to copy from: Exp 12 is Exp 11
+            return [dict(r) for r in exp11], examples, rounds
+        return [current[i] for i in range(len(exp11))], examples, rounds
+
+    def _final_q(self, record: dict) -> np.ndarray:
+        return np.asarray(record["q_f_star"] if record["q_f_star"] is not None else self.graph.q[record["n_f"]])
+
+    def _w2_search(self, record: dict, aperture: float) -> dict:
+        """The longest run of successful w2 values (one w2 at every node) around the one the example
+        succeeded with (its final node's own, or the one it was given), stepping outwards."""
+        s = self.settings
+        source = record["key"]
+        lower, upper = (np.array(self.graph.meta[k]) for k in ("joint_lower", "joint_upper"))
+        centre = float(record["w2"] if record.get("w2") is not None else self._final_q(record)[grasp.W2])
+        tried = {}
+
+        def attempt(k: int) -> bool:
+            w2 = centre + k * s.w2_step
+            plan = replay_plan_of(record)
+            plan.w2 = w2
+            r = self._trial(f"exp12/search/{source}/{k:+d}", record["placement_index"], plan, aperture)
+            tried[k] = (w2, r["grasp"]["agent"] == "grasp")
+            return tried[k][1]
+
+        succeeded_at_centre = attempt(0)
+        if succeeded_at_centre:
+            for direction in (-1, 1):
+                for step in range(1, s.w2_max_steps + 1):
+                    w2 = centre + direction * step * s.w2_step
+                    if not lower[grasp.W2] <= w2 <= upper[grasp.W2] or not attempt(direction * step):
+                        break
+        ks = sorted(tried)
+        values = np.array([tried[k][0] for k in ks])
+        ok = np.array([tried[k][1] for k in ks])
+        if ok.any():
+            low, high = grasp.succeeding_range(values, ok, ks.index(0) if succeeded_at_centre else int(np.argmax(ok)))
+            ideal = (low + high) / 2
+        else:  # the grasp did not repeat with one w2 at every node: keep the final node's own
+            low = high = ideal = centre
+        return {"source": source, "placement_index": record["placement_index"],
+                "q_final": self._final_q(record).tolist(), "w2_range": [low, high], "ideal_w2": float(ideal),
+                "repeated_at_own_w2": succeeded_at_centre,
+                "tried": [{"w2": tried[k][0], "grasp": tried[k][1]} for k in ks]}
+
+    def _results(self, results, exp9, rates, aperture, tables, criterion, offset, examples, rounds) -> dict:
+        out = {name: {**summarize(results[name]), "records": results[name]} for name in RESULT_SETS}
+        out["exp9"] = {"apertures": {f"{a:g}": {**{k: v for k, v in summarize(r).items() if k != "disagreements"},
+                                                "outcomes": summarize(r)["outcomes"]}
+                                     for a, r in sorted(exp9.items())},
+                       "chosen_aperture": aperture}
+        out["exp10"] = {"tables": tables, "criterion": criterion, "trajectories": len(results["exp8_exp7"])}
+        out["exp11"]["preshape_offset"] = offset
+        out["exp12"]["examples"] = examples
+        out["exp12"]["rounds"] = rounds
+        out["agreement"] = {name: out[name]["agreement"] for name in RESULT_SETS}
+        return out
+
+
+def replay_plan_of(record: dict) -> Plan:
+    """The plan a grasp trial followed, to repeat it (with another w2)."""
+    extra = [np.asarray(q, float) for q in record.get("extra", [])]
+    q_final = record.get("q_f_star")
+    return Plan(path=[int(n) for n in record["path"]], n_f=int(record["n_f"]), extra=extra,
+                replace_last=bool(record.get("replace_last", False)),
+                q_f_star=None if q_final is None else np.asarray(q_final, float), info=dict(record.get("info", {})))
+
+
+class Exp11Planner:
+    """Exp 11's policy: among the candidate final nodes (eq. 11) the one whose gripper vector meets the
+    target's axis at the learned cosine, q_f* by eq. 13, the pre-shape q_p* by eq. 15 reached through
+    its nearest node n_n, then the straight final motion to q_f*."""
+
+    def __init__(self, config: RunConfig, graph: PPSGraph, prop: dict, criterion: dict, offset: dict):
+        self.graph, self.prop, self.criterion, self.offset = graph, prop, criterion, offset
+        self.jacobians = JacobianSource(config, graph)
+        self.centers = scaled_centers(graph.palm_center, self.jacobians.scale)
+
+    def choose(self, objects) -> Plan:
+        graph = self.graph
+        if not objects:
+            return Plan(path=[graph.home], n_f=graph.home, info={"policy": "no target seen: stay home"})
+        target = objects[0]
+        candidates = reach.candidate_final_nodes(graph, target.mask, target.depth_range, self.prop)
+        n_f = grasp.aligned_candidate(graph, candidates, target.axis, self.criterion["axis_abs_cosine"])
+        if n_f is None:
+            return Plan(path=[graph.home], n_f=graph.home,
+                        info={"policy": "no usable candidate: stay home", "candidates": len(candidates)})
+        path = graph.shortest_path(graph.home, n_f) if n_f != graph.home else [graph.home]
+        info = {"policy": "candidate aligned with the target's axis", "candidates": len(candidates),
+                "cos_g_f_o": grasp.cosine(graph.palm_center[n_f] - graph.hand_center[n_f], target.axis)}
+        jacobian = self.jacobians(n_f)
+        if jacobian is None:
+            return Plan(path=path, n_f=n_f, info={**info, "jacobian": "undetermined: n_f as stored"})
+        goal = scaled_centers(target.center, self.jacobians.scale)
+        q_final = self.jacobians.clip(jacobian_step(graph.q[n_f], self.centers[n_f], goal, jacobian))
+        if self.offset["px"] <= 0 or self.criterion["motion_cosine"] <= 0:
+            info["preshape"] = "none (no offset learned, or the data do not favour a motion along g_f)"
+            return Plan(path=path, n_f=n_f, extra=[q_final], replace_last=len(path) > 1, q_f_star=q_final, info=info)
+        g_f = graph.palm_center[n_f] - graph.hand_center[n_f]
+        q_pre = self.jacobians.clip(grasp.preshape_configuration(q_final, g_f, self.offset["px"], jacobian))
+        n_n = grasp.nearest_node(graph, q_pre)
+        path_n = graph.shortest_path(graph.home, n_n) if n_n != graph.home else [graph.home]
+        info.update(preshape=f"eq. 15, {self.offset['px']:.1f} px", n_n=n_n, q_p_star=q_pre.tolist())
+        return Plan(path=path_n, n_f=n_f, extra=[q_pre, q_final], q_f_star=q_final, info=info)
+
+
+# ---- outputs ------------------------------------------------------------------------------------------------
+def grasp_markdown(results: dict) -> str:
+    """The grasp results beside the paper's (values typed in from the paper, see pps_drake/paper.py)."""
+    from pps_drake.paper import EXPERIMENT_9, EXPERIMENT_10, GRASP_OUTCOMES, GRASP_SETS
+    lines = ["# Grasp: Experiments 8-12, ours beside the paper's (Juett and Kuipers 2019, section 5)", "",
+             "Outcome fractions as the agent classified them, ours (paper). Ground truth: the block held by both "
+             "finger pads at every node of the way home.", "",
+             "| trial set | grasp | weak grasp | Palmar bump | bump | miss | ground-truth grasp | agent = truth |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name in RESULT_SETS:
+        r, p = results[name], GRASP_OUTCOMES[name]
+        cells = [f"{r['outcomes'][k]:.1%} ({v:.1%})" for k, v in zip(grasp.OUTCOMES, p)]
+        lines.append(f"| {GRASP_SETS[name]} | " + " | ".join(cells)
+                     + f" | {r['ground_truth_grasp_rate']:.1%} | {r['agreement']:.0%} |")
+    lines += ["", "Experiment 9: Exp 7's trajectories at each aperture.", "",
+              "| aperture | reach (observed) | reach (ground truth) | reflex activations | grasps |",
+              "| --- | --- | --- | --- | --- |"]
+    for a, r in results["exp9"]["apertures"].items():
+        lines.append(f"| {a} % | {r['reach_rate']:.1%} | {r['ground_truth_reach_rate']:.1%} "
+                     f"| {r['activation_rate']:.1%} | {r['outcomes']['grasp']:.1%} |")
+    c = results["exp10"]["criterion"]
+    lines += ["", f"Chosen aperture: {results['exp9']['chosen_aperture']:g} % (paper: 100 %; {EXPERIMENT_9}).", "",
+              f"Experiment 10 ({results['exp10']['trajectories']} trajectories): activations are likeliest at "
+              f"C = {c['motion_cosine']:g} among the hand and motion vectors and at |C| = {c['axis_abs_cosine']:g} "
+              f"with the target's axis (paper: {EXPERIMENT_10}).", "",
+              "| pooled | -1 | -0.5 | 0 | 0.5 | 1 |", "| --- | --- | --- | --- | --- | --- |",
+              "| hand and motion pairs | " + " | ".join(f"{a}/{n}" for a, n in c["pooled_motion"].values()) + " |",
+              "| pairs with the axis, by abs(C) | | | " + " | ".join(f"{a}/{n}" for a, n in c["pooled_axis"].values())
+              + " |", ""]
+    off = results["exp11"]["preshape_offset"]
+    lines += [f"Experiment 11: pre-shape offset {off['px']:.1f} px ({off['source']}, {off['activations']} "
+              "activations; paper: 21 px on its robot).", "",
+              f"Experiment 12: {len(results['exp12']['examples'])} example grasps; rounds: "
+              + ", ".join(f"{r['retried']} retried, {r['grasps']} grasps" for r in results["exp12"]["rounds"]) + ".", ""]
+    disagreements = [d for name in RESULT_SETS for d in results[name]["disagreements"]]
+    if disagreements:
+        lines += ["Where the agent's classification and the ground truth differ:", ""]
+        lines += [f"- {d['trial']}: agent {d['agent']}, truth {d['truth']}" for d in disagreements]
+    else:
+        lines.append("The agent's classification agrees with the ground truth on every trial.")
+    return "\n".join(lines) + "\n"
+
+
+def write_grasp_outputs(results: dict, out_dir: str | Path, config: RunConfig) -> None:
+    from pps_drake.figures import figure_9, figure_11, figure_12
+    out = Path(out_dir)
+    write_json(out / "grasp.json", results)
+    write_atomic(out / "grasp.md", grasp_markdown(results))
+    write_atomic(out / "config.yaml", dump_config(config))
+    figure_9(results["exp9"], out / "fig9.png")
+    figure_11(results, out / "fig11.png")
+    figure_12(results, config, out / "fig12.png")

@@ -1,0 +1,134 @@
+"""The Exps. 8-12 sequence: which trials it runs, what it learns between them, checkpoints and resuming.
+
+Real trials take seconds each (tests/test_grasp_mechanics.py runs a few); here `ReachWorld.trial` is
+replaced by a deterministic stand-in that returns what a trial records, with outcomes that depend on
+the aperture and wrist angle, so that the sequence itself can be checked.
+"""
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from pps_drake.config import GraspSettings, ReachSettings
+from pps_drake.grasp_trials import RESULT_SETS, GraspExperiments, write_grasp_outputs
+from pps_drake.perception import ObjectPercept
+from pps_drake.trials import ReachWorld
+
+TRIALS = 3
+
+
+class Interrupt(Exception):
+    pass
+
+
+def stand_in(calls, graph, stop_after=None):
+    target_node = int(np.flatnonzero(np.isfinite(graph.palm_center).all(axis=1))[5])
+    mask = graph.hand_mask(target_node)
+
+    def trial(self, poses, choose, aperture=100.0):
+        calls.append(aperture)
+        if stop_after is not None and len(calls) > stop_after:
+            raise Interrupt()
+        center = graph.palm_center[target_node] + np.array([3.0, -2.0, 0.0])
+        target = ObjectPercept(mask, graph.hand_depth_range[target_node], center, np.array([1.0, 0.0]), 0.0)
+        plan = self.plan(choose([target]))
+        # The block fits the hand from half open, and the aligned approach of Exp 11 always meets it; the
+        # grasp holds with each node's own w2, or a w2 from 0.2 below to 0.4 above the final node's own.
+        activated = aperture >= 50.0 and (plan.n_f % 2 == 0 or "aligned" in plan.info.get("policy", ""))
+        own_w2 = (graph.q[plan.n_f] if plan.q_f_star is None else plan.q_f_star)[6]
+        held = activated and (plan.w2 is None or -0.25 < plan.w2 - own_w2 < 0.45)
+        home = [plan.path[k] for k in range(len(plan.path) - 1, -1, -1)]
+        return {"placement": {c: X.translation().tolist() for c, X in poses.items()},
+                "path": plan.path, "n_f": plan.n_f,
+                "q_f_star": None if plan.q_f_star is None else np.asarray(plan.q_f_star).tolist(),
+                "extra": [np.asarray(q).tolist() for q in plan.extra], "replace_last": plan.replace_last,
+                "w2": plan.w2, "info": plan.info, "ious": [0.2 if plan.n_f % 3 else 0.99],
+                "objects": [{"mask_pixels": int(mask.sum()), "depth_range": target.depth_range.tolist(),
+                             "center": center.tolist(), "axis": [1.0, 0.0]}],
+                "apertures": [aperture] * 3 + ([45.0] * 3 if activated else [aperture] * 3),
+                "commanded_aperture": aperture, "reflex_active_truth": activated,
+                "return_nodes": home, "return_hand_meets": [held] * len(home),
+                "return_held_truth": [held] * len(home),
+                "ground_truth": {"red": {"robot_contact": plan.n_f % 3 != 0, "moved": plan.n_f % 3 != 0}}}
+    return trial
+
+
+@pytest.fixture(scope="module")
+def setup(small_graph):
+    return make_setup(small_graph)
+
+
+def make_setup(small_graph):
+    graph, _, config = small_graph
+    config = dataclasses.replace(config, reach=ReachSettings(trials=TRIALS),
+                                 grasp=GraspSettings(exp9_apertures=[0.0, 50.0], w2_max_steps=2, exp12_max_rounds=2))
+    world = ReachWorld(config, graph, ["red"])
+    rng_nodes = np.random.default_rng(1)
+    reach_results = {"exp2": {"learned_boundary": 0.6},
+                     "exp4": {"chosen": {"mask": "hand", "cell": "mask_and_depth"}}}
+    for name in ("exp3", "exp5", "exp6", "exp7"):
+        trials = []
+        for i in range(TRIALS):
+            poses = world.place_blocks(np.random.default_rng([config.seed, 1, i]))
+            n_f = int(rng_nodes.integers(1, graph.n_nodes))
+            q_f = (graph.q[n_f] + 0.01).tolist() if name == "exp7" else None
+            trials.append({"placement": {c: X.translation().tolist() for c, X in poses.items()},
+                           "path": graph.shortest_path(graph.home, n_f), "n_f": n_f, "q_f_star": q_f})
+        reach_results[name] = {"trials": trials}
+    return graph, config, reach_results
+
+
+def test_the_sequence_learns_between_experiments_checkpoints_and_resumes(setup, tmp_path, monkeypatch):
+    graph, config, reach_results = setup
+    calls = []
+    monkeypatch.setattr(ReachWorld, "trial", stand_in(calls, graph))
+    whole = GraspExperiments(config, graph, reach_results, tmp_path / "whole").run()
+    assert set(RESULT_SETS) <= set(whole)
+    for name in RESULT_SETS:
+        assert len(whole[name]["records"]) == TRIALS
+        assert abs(sum(whole[name]["outcomes"].values()) - 1.0) < 1e-9
+        assert whole[name]["agreement"] == 1.0  # the stand-in's truth is what the agent senses
+    assert list(whole["exp9"]["apertures"]) == ["0", "50", "100"]
+    assert whole["exp9"]["apertures"]["0"]["activation_rate"] == 0.0
+    assert whole["exp9"]["chosen_aperture"] in (50.0, 100.0)
+    assert len(whole["exp10"]["tables"]) == 15  # every pair of eq. 14's six vectors
+    if whole["exp11"]["preshape_offset"]["px"] > 0:  # learned from Exp 8's activations
+        assert whole["exp11"]["preshape_offset"]["source"].startswith("mean final motion")
+    assert whole["exp11"]["outcomes"]["grasp"] > 0 and whole["exp12"]["examples"]
+    for example in whole["exp12"]["examples"]:  # the search stepped 0.2 rad each way until it failed
+        own = example["q_final"][6]
+        assert np.allclose(example["w2_range"], [own - 0.2, own + 0.4])
+        assert np.isclose(example["ideal_w2"], own + 0.1)
+    exp12_keys = [r["key"] for r in whole["exp12"]["records"]]
+    assert all(k.startswith("exp12/") or k.startswith("exp11/") for k in exp12_keys)
+
+    monkeypatch.setattr(ReachWorld, "trial", stand_in([], graph, stop_after=len(calls) - 4))
+    with pytest.raises(Interrupt):
+        GraspExperiments(config, graph, reach_results, tmp_path / "resumed").run()
+    resumed_calls = []
+    monkeypatch.setattr(ReachWorld, "trial", stand_in(resumed_calls, graph))
+    resumed = GraspExperiments(config, graph, reach_results, tmp_path / "resumed").run()
+    assert len(resumed_calls) == 4  # only the trials not yet done
+    assert json.dumps(resumed, default=str) == json.dumps(whole, default=str)
+
+    write_grasp_outputs(resumed, tmp_path / "resumed", config)
+    written = json.loads((tmp_path / "resumed" / "grasp.json").read_text())
+    assert set(written["exp8_exp7"]["outcomes"]) == {"grasp", "weak_grasp", "palmar_bump", "bump", "miss"}
+    for name in ("grasp.md", "fig9.png", "fig11.png", "fig12.png", "config.yaml"):
+        assert (tmp_path / "resumed" / name).stat().st_size > 0
+
+    other = dataclasses.replace(config, grasp=dataclasses.replace(config.grasp, w2_step=0.3))
+    with pytest.raises(Exception, match="belongs to another run"):
+        GraspExperiments(other, graph, reach_results, tmp_path / "resumed")
+
+
+def test_reach_results_from_other_placements_are_refused(setup, tmp_path, monkeypatch):
+    graph, config, reach_results = setup
+    moved = json.loads(json.dumps(reach_results))
+    moved["exp7"]["trials"][0]["placement"]["red"][0] += 0.01
+    monkeypatch.setattr(ReachWorld, "trial", stand_in([], graph))
+    with pytest.raises(Exception, match="placement 0 differs"):
+        GraspExperiments(config, graph, moved, tmp_path).run()
+    with pytest.raises(Exception, match="lack exp7"):
+        GraspExperiments(config, graph, {k: v for k, v in reach_results.items() if k != "exp7"}, tmp_path)
