@@ -136,6 +136,38 @@ def _grasp(args) -> int:
     return 0
 
 
+def _reproduce(args) -> int:
+    from pps_drake.pipeline import Pipeline, load_profile
+    config = load_profile(args.profile, args.config, args.seed)
+    bars = {}
+
+    def progress(name, done, total):
+        bars.setdefault(name, _Progress(name))(done, total)
+    Pipeline(config, args.out, progress, log=lambda m: print(m, file=sys.stderr)).run(until=args.until)
+    print((Path(args.out) / "report.md").read_text())
+    print(f"wrote {args.out}/report.md, results.json, stages.json, config.yaml and each stage's folder")
+    return 0
+
+
+def _sweep(args) -> int:
+    from pps_drake.pipeline import load_profile
+    from pps_drake.sweep import parse_seeds, sweep, sweep_markdown
+    seeds = parse_seeds(args.seeds)
+    summary = sweep(load_profile(args.profile, args.config), seeds, args.out, jobs=args.jobs,
+                    scheduler=args.scheduler, until=args.until, log=lambda m: print(m, file=sys.stderr))
+    print(sweep_markdown(summary, seeds))
+    print(f"wrote {args.out}/sweep.json, sweep.md and seed-N/ for each seed")
+    return 0
+
+
+def _replay(args) -> int:
+    from pps_drake.replay import replay
+    seen = replay(args.folder, args.trial, args.html, show_nodes=args.nodes)
+    print(json.dumps(seen))
+    print(f"wrote {args.html} (open it in a browser; it needs no network)")
+    return 0
+
+
 def _analyze(args) -> int:
     from analysis.study import analyze, markdown
     results = analyze(args.graph, args.out, perception_nodes=args.perception_nodes, probe_nodes=args.probe_nodes)
@@ -224,6 +256,44 @@ def make_parser() -> argparse.ArgumentParser:
     analyze.add_argument("--probe-nodes", type=int, default=150,
                          help="nodes at which the small-move estimator is measured (default 150; 0: skip)")
     analyze.set_defaults(run=_analyze)
+
+    from pps_drake.pipeline import PROFILES, STAGES
+    reproduce = sub.add_parser("reproduce", help="the whole paper: Experiments 1-12 and the analysis, resumable",
+                               description="Run Experiment 1 through 12 and the ground-truth analysis as one "
+                                           "pipeline into --out. A stage whose inputs are unchanged is skipped on a "
+                                           "rerun; an interrupted one resumes. Writes report.md (every table beside "
+                                           "the paper's) and results.json.")
+    reproduce.add_argument("--out", required=True, help="output folder")
+    reproduce.add_argument("--profile", choices=PROFILES, default=None,
+                           help="quick (default: minutes) or paper (N = 3000, 40 placements)")
+    reproduce.add_argument("--config", default=None, help="a RunConfig YAML file instead of a profile "
+                                                          "(copy one from pps_drake/profiles/)")
+    reproduce.add_argument("--seed", type=_seed, default=None, help="seed (default: the profile's, 0)")
+    reproduce.add_argument("--until", choices=STAGES, default="analysis", help="stop after this stage")
+    reproduce.set_defaults(run=_reproduce)
+
+    sweep = sub.add_parser("sweep", help="reproduce for several seeds in parallel; mean and 95 % CI of every figure",
+                           description="Run `reproduce` for each seed (each in DIR/seed-N, resumable) on local worker "
+                                       "processes or a Dask cluster, and write sweep.json and sweep.md.")
+    sweep.add_argument("--seeds", required=True, help="e.g. 0-9 or 0,2,5-7")
+    sweep.add_argument("--out", required=True, help="output folder")
+    sweep.add_argument("--profile", choices=PROFILES, default=None, help="quick (default) or paper")
+    sweep.add_argument("--config", default=None, help="a RunConfig YAML file instead of a profile")
+    sweep.add_argument("--jobs", type=_count, default=None, help="local worker processes (default: one per core)")
+    sweep.add_argument("--scheduler", default=None,
+                       help="a Dask scheduler address (tcp://host:8786) instead of local workers; pip install '.[cluster]'")
+    sweep.add_argument("--until", choices=STAGES, default="analysis", help="stop each seed after this stage")
+    sweep.set_defaults(run=_sweep)
+
+    replay = sub.add_parser("replay", help="replay a saved trial in Meshcat and save it as a standalone HTML page",
+                            description="Run a saved trial again (it is deterministic) with Drake's Meshcat "
+                                        "recording, check its outcome, and save the recording as an HTML page that "
+                                        "a browser opens offline.")
+    replay.add_argument("folder", help="a `pps-drake reproduce` output folder")
+    replay.add_argument("--trial", required=True, help="SET/INDEX, e.g. exp12/7, exp8_exp7/3, exp11/0 or exp7/2")
+    replay.add_argument("--html", required=True, help="the HTML file to write")
+    replay.add_argument("--nodes", action="store_true", help="draw the PPS graph's nodes (true palm points)")
+    replay.set_defaults(run=_replay)
 
     info = sub.add_parser("graph-info", help="print the Experiment 1 summary of a saved graph",
                           description="Print a saved PPS graph's Experiment 1 counts beside the paper's.")

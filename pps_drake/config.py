@@ -139,6 +139,13 @@ class GraspSettings:
 
 
 @dataclass
+class AnalysisSettings:
+    """The ground-truth study of the graph (analysis/study.py)."""
+    perception_nodes: int = 200  # nodes whose palm percepts are re-rendered and checked against the labels
+    probe_nodes: int = 150  # nodes at which the small-move estimator is measured (0: skip)
+
+
+@dataclass
 class WorldConfig:
     mode: str = "kinematic"  # "kinematic" (no dynamics) or "dynamic" (contact physics)
     home_q: list[float] = field(default_factory=lambda: list(HOME_Q))
@@ -201,6 +208,7 @@ class RunConfig:
     babble: BabbleSettings = field(default_factory=BabbleSettings)
     reach: ReachSettings = field(default_factory=ReachSettings)
     grasp: GraspSettings = field(default_factory=GraspSettings)
+    analysis: AnalysisSettings = field(default_factory=AnalysisSettings)
 
     def validate(self) -> "RunConfig":
         _check(isinstance(self.seed, int) and self.seed >= 0, f"seed must be a non-negative integer, not {self.seed}")
@@ -233,6 +241,9 @@ class RunConfig:
         _check(g.preshape_offset_px >= 0.0, "grasp.preshape_offset_px must be >= 0 (0: learn it)")
         _check(0.0 < g.w2_step <= 1.0, f"grasp.w2_step must be within (0, 1] rad, not {g.w2_step}")
         _check(g.w2_max_steps >= 1 and g.exp12_max_rounds >= 1, "grasp.w2_max_steps and exp12_max_rounds must be >= 1")
+        a = self.analysis
+        _check(a.perception_nodes >= 1 and a.probe_nodes >= 0,
+               "analysis.perception_nodes must be >= 1 and analysis.probe_nodes >= 0")
         return self
 
 

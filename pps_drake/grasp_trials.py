@@ -280,6 +280,7 @@ class GraspExperiments:
         out["exp12"]["examples"] = examples
         out["exp12"]["rounds"] = rounds
         out["agreement"] = {name: out[name]["agreement"] for name in RESULT_SETS}
+        out["learned_boundary"] = self.boundary  # Exp 2's IOU boundary, with which the outcomes were scored
         return out
 
 

@@ -63,12 +63,13 @@ class ReachWorld:
     """The dynamic world with the given blocks, in which the agent runs graph trajectories."""
 
     def __init__(self, config: RunConfig, graph: PPSGraph, blocks: list[str], reflex: bool = False,
-                 log_commands: bool = False):
+                 log_commands: bool = False, meshcat=None):
         scene = dataclasses.replace(config.world.scene, blocks=list(blocks), palm_marker=False)
         self.config = dataclasses.replace(config.world, mode="dynamic", scene=scene,
                                           reflex=dataclasses.replace(config.world.reflex, enabled=reflex))
         self.frames = []
-        self.world = build_world(self.config, on_percept=self.frames.append, log_commands=log_commands)
+        self.world = build_world(self.config, on_percept=self.frames.append, log_commands=log_commands,
+                                 meshcat=meshcat)
         self.truth = GroundTruth(self.config)
         self.simulator = Simulator(self.world.diagram)
         self.context = self.simulator.get_mutable_context()

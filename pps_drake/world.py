@@ -16,7 +16,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams, SceneGraph, SceneGraphConfig
+from pydrake.geometry import (MakeRenderEngineVtk, MeshcatVisualizer, MeshcatVisualizerParams, RenderEngineVtkParams,
+                              SceneGraph, SceneGraphConfig)
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
@@ -75,6 +76,7 @@ class World:
     robot_position_indices: np.ndarray
     _plant_scratch: Context
     command_logger: object = None
+    meshcat_visualizer: object = None  # a MeshcatVisualizer, if the world was built with a Meshcat
 
     def command_log(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
         """(times (k,), commands (8, k)) logged so far, if the world was built with log_commands."""
@@ -183,13 +185,15 @@ def follow_path(world: World, simulator, waypoints: np.ndarray, observe: np.ndar
     return world.agent.is_done(agent_context)
 
 
-def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False, replay=None) -> World:
+def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False, replay=None,
+                meshcat=None) -> World:
     """Build the world's Diagram from `config` (validated here). `on_percept` receives the agent's percepts;
     `log_commands` adds a VectorLogSink of the commanded configuration at the agent's rate (`command_log`).
 
     `replay`, a trajectory of commanded configurations (8 rows: 7 angles and the aperture; e.g. a
     PiecewisePolynomial of a `command_log`), takes the agent's place: the same world replays the motion
-    with no agent in it (`world.agent` is then None).
+    with no agent in it (`world.agent` is then None). With a `meshcat`, a MeshcatVisualizer draws the scene
+    (`world.meshcat_visualizer`, e.g. to record an animation).
     """
     config.validate()
     dynamic = config.mode == "dynamic"
@@ -278,6 +282,11 @@ def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False
     if log_commands:
         command_logger = LogVectorOutput(command, builder, config.agent.update_period)
         command_logger.set_name("command_log")
+    visualizer = None
+    if meshcat is not None:
+        params = MeshcatVisualizerParams()
+        params.publish_period = 1 / 30  # of simulated time
+        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
     builder.ExportOutput(command, "commanded_configuration")
     builder.ExportOutput(proprioception.get_output_port(), "proprioception")
     builder.ExportOutput(camera.color_image_output_port(), "color_image")
@@ -290,7 +299,8 @@ def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False
     return World(config=config, diagram=diagram, plant=plant, scene_graph=scene_graph, models=models,
                  agent=agent, camera=camera, beam=beam, reflex=reflex, contact_monitor=contact_monitor,
                  placement=placement, robot_position_indices=robot_position_indices,
-                 _plant_scratch=plant.CreateDefaultContext(), command_logger=command_logger)
+                 _plant_scratch=plant.CreateDefaultContext(), command_logger=command_logger,
+                 meshcat_visualizer=visualizer)
 
 
 def add_controllers(plant: MultibodyPlant, models: SceneModels, config: WorldConfig) -> None:

@@ -8,8 +8,9 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pps_drake"
 # figures: the ground-truth figures (labelled so); trials: the experimenter, who places blocks, runs the
 # world and scores with ground truth (the agent's choices in it come from reach.py); probe: the agent's
 # small moves, made in the kinematic world, which it senses through colour and depth images only.
+# replay: the viewer, which draws the graph's true palm points.
 ALLOWED = {"ground_truth", "world", "placement", "snapshot", "cli", "pipeline", "babble", "figures", "trials",
-           "probe"}
+           "probe", "replay"}
 
 
 def imported_modules(path: Path) -> set[str]:

@@ -1,0 +1,210 @@
+"""`pps-drake reproduce`: the whole developmental sequence, Experiment 1 through 12 and the analysis.
+
+Stages, each in its own place under the output folder:
+
+    babble    graph.npz (+ summary, figures)      Exp 1
+    reach     reach/                               Exps 2-7
+    grasp     grasp/                               Exps 8-12
+    analysis  analysis/                            the ground-truth study
+
+A stage writes `<stage>.stage.json` when it ends: the fingerprint of its inputs (its part of the config,
+the seed, the digests of the files it read) and its wall time. On a rerun a stage whose fingerprint is
+unchanged is skipped; a changed one starts over (its stale checkpoint removed). Inside a stage the
+checkpoints of babble, reach and grasp keep the work done, so an interrupt loses at most the trial in
+progress. `results.json` holds every figure of `report.md`; it depends only on the config and seed
+(timings and versions live in `stages.json`), so the same config gives the same file.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import shutil
+import time
+from importlib import resources
+from importlib.metadata import version
+from pathlib import Path
+from typing import Callable
+
+from pps_drake.config import RunConfig, config_fingerprint, dump_config, load_run_config
+from pps_drake.errors import ConfigError, PpsError
+from pps_drake.fileio import write_atomic, write_json
+
+STAGES = ("babble", "reach", "grasp", "analysis")
+PROFILES = ("quick", "paper")
+
+
+def profile_path(name: str) -> Path:
+    """The YAML file of a packaged profile (copy it to edit: `--config FILE`)."""
+    if name not in PROFILES:
+        raise ConfigError(f"unknown profile {name!r}; choose from {', '.join(PROFILES)}")
+    return Path(str(resources.files("pps_drake") / "profiles" / f"{name}.yaml"))
+
+
+def load_profile(profile: str | None = None, config_file: str | Path | None = None, seed: int | None = None) -> RunConfig:
+    """A config file if given, else the named profile (default quick); the seed overrides either's."""
+    config = load_run_config(config_file if config_file else profile_path(profile or "quick"))
+    return (dataclasses.replace(config, seed=seed) if seed is not None else config).validate()
+
+
+def file_digest(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def versions() -> dict:
+    import cv2
+    import numpy
+    import scipy
+    return {"drake": version("drake"), "numpy": numpy.__version__, "scipy": scipy.__version__,
+            "opencv": cv2.__version__, "pps_drake": version("pps-drake")}
+
+
+class Pipeline:
+    def __init__(self, config: RunConfig, out: str | Path, progress: Callable[[str, int, int], None] | None = None,
+                 log: Callable[[str], None] | None = None):
+        self.config = config.validate()
+        self.out = Path(out)
+        self.progress = progress or (lambda *a: None)
+        self.log = log or (lambda message: None)
+        self.paths = {"graph": self.out / "graph.npz", "reach": self.out / "reach", "grasp": self.out / "grasp",
+                      "analysis": self.out / "analysis"}
+
+    # ---- stage bookkeeping ------------------------------------------------------------------------
+    def _stamp(self, stage: str) -> Path:
+        return self.out / f"{stage}.stage.json"
+
+    def _fingerprint(self, stage: str) -> str:
+        c, p = self.config, self.paths
+        if stage == "babble":
+            return config_fingerprint(c, "world", "perception", "babble")
+        graph = file_digest(p["graph"])
+        if stage == "reach":
+            return config_fingerprint(c, "world", "perception", "reach") + f"graph {graph}"
+        if stage == "grasp":
+            return (config_fingerprint(c, "world", "perception", "reach", "grasp") + f"graph {graph} "
+                    f"reach {file_digest(p['reach'] / 'reach.json')}")
+        return config_fingerprint(c, "analysis") + f"graph {graph}"
+
+    def _saved(self, stage: str) -> dict:
+        try:
+            return json.loads(self._stamp(stage).read_text())
+        except (OSError, ValueError):
+            return {}
+
+    def _clear(self, stage: str) -> None:
+        """A stage whose inputs changed starts over: remove what it left (its checkpoint above all)."""
+        p = self.paths
+        if stage == "babble":
+            for f in self.out.glob("graph*"):
+                f.unlink()
+        else:
+            shutil.rmtree(p[stage], ignore_errors=True)
+
+    def run(self, until: str = "analysis") -> dict:
+        if until not in STAGES:
+            raise ConfigError(f"unknown stage {until!r}; choose from {', '.join(STAGES)}")
+        self.out.mkdir(parents=True, exist_ok=True)
+        write_atomic(self.out / "config.yaml", dump_config(self.config))
+        timings = {}
+        for stage in STAGES[: STAGES.index(until) + 1]:
+            fingerprint = self._fingerprint(stage)
+            saved = self._saved(stage)
+            if saved.get("fingerprint") == fingerprint and saved.get("complete"):
+                self.log(f"{stage}: inputs unchanged, skipped (took {saved['wall_time_s']:.0f} s)")
+                timings[stage] = {"wall_time_s": saved["wall_time_s"], "skipped": True}
+                continue
+            if saved and saved.get("fingerprint") != fingerprint:  # ran before with other inputs: start over
+                self._clear(stage)
+            # An interrupted stage with the same inputs resumes from its own checkpoint.
+            write_json(self._stamp(stage), {"fingerprint": fingerprint, "complete": False})
+            start = time.perf_counter()
+            getattr(self, f"_{stage}")()
+            wall = time.perf_counter() - start
+            write_json(self._stamp(stage), {"fingerprint": fingerprint, "complete": True, "wall_time_s": wall})
+            timings[stage] = {"wall_time_s": wall, "skipped": False}
+            self.log(f"{stage}: done in {wall:.0f} s")
+        results = collect_results(self.out, self.config)
+        write_json(self.out / "results.json", results)
+        write_json(self.out / "stages.json", {"stages": timings, "versions": versions()})
+        from pps_drake.report import report_markdown
+        write_atomic(self.out / "report.md", report_markdown(results, timings, versions()))
+        return results
+
+    # ---- the stages -------------------------------------------------------------------------------
+    def _babble(self) -> None:
+        from pps_drake.babble import babble
+        from pps_drake.figures import figure_3a, figure_3b
+        from pps_drake.ground_truth import GroundTruth
+        graph_path = self.paths["graph"]
+        write_atomic(graph_path.with_name("graph.config.yaml"), dump_config(self.config))
+        graph = babble(self.config, graph_path, progress_callback=lambda d, t: self.progress("exp1", d, t))
+        write_json(graph_path.with_name("graph.summary.json"), graph.summary())
+        figure_3a(graph, graph_path.with_name("graph.fig3a.png"))
+        figure_3b(graph, GroundTruth(self.config.world), graph_path.with_name("graph.fig3b.png"))
+
+    def _reach(self) -> None:
+        from pps_drake.graph import PPSGraph
+        from pps_drake.trials import ReachExperiments, write_reach_outputs
+        graph = PPSGraph.load(self.paths["graph"])
+        results = ReachExperiments(self.config, graph, self.paths["reach"], self.progress).run()
+        write_reach_outputs(results, self.paths["reach"], self.config)
+
+    def _grasp(self) -> None:
+        from pps_drake.graph import PPSGraph
+        from pps_drake.grasp_trials import GraspExperiments, write_grasp_outputs
+        graph = PPSGraph.load(self.paths["graph"])
+        reach_results = json.loads((self.paths["reach"] / "reach.json").read_text())
+        results = GraspExperiments(self.config, graph, reach_results, self.paths["grasp"], self.progress).run()
+        write_grasp_outputs(results, self.paths["grasp"], self.config)
+
+    def _analysis(self) -> None:
+        from analysis.study import analyze
+        a = self.config.analysis
+        analyze(self.paths["graph"], self.paths["analysis"], perception_nodes=a.perception_nodes,
+                probe_nodes=a.probe_nodes)
+
+
+def _read(path: Path) -> dict | None:
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def collect_results(out: Path, config: RunConfig) -> dict:
+    """Every figure the report shows, from the stages' own result files (those that have run)."""
+    results: dict = {"seed": config.seed, "config": dump_config(config)}
+    summary = _read(out / "graph.summary.json")
+    if summary:  # its wall time goes to stages.json: results.json holds only what the seed and config decide
+        results["exp1"] = {k: v for k, v in summary.items() if k != "wall_seconds"}
+    reach = _read(out / "reach" / "reach.json")
+    if reach:
+        e2 = reach["exp2"]
+        results["exp2"] = {k: e2[k] for k in ("trajectories", "cluster_sizes", "centroids", "learned_boundary",
+                                             "separated")}
+        results["exp2"]["iou_values"] = len(e2["iou_values"])
+        results["exp4"] = reach["exp4"]
+        results["fig5"] = {k: reach["fig5"][k] for k in ("thresholds", "table", "chosen_feature")}
+        results["reach_reliability"] = {n: reach[n]["reliability"] for n in ("exp3", "exp5", "exp6", "exp7")}
+    grasp = _read(out / "grasp" / "grasp.json")
+    if grasp:
+        from pps_drake.grasp_trials import RESULT_SETS
+        results["grasp"] = {n: {k: grasp[n][k] for k in ("outcomes", "ground_truth_grasp_rate", "activation_rate",
+                                                         "agreement", "disagreements")} for n in RESULT_SETS}
+        results["exp9"] = grasp["exp9"]
+        results["exp10"] = {"criterion": grasp["exp10"]["criterion"], "trajectories": grasp["exp10"]["trajectories"]}
+        results["exp11"] = {"preshape_offset": grasp["exp11"]["preshape_offset"]}
+        results["exp12"] = {"examples": len(grasp["exp12"]["examples"]), "rounds": grasp["exp12"]["rounds"]}
+    analysis = _read(out / "analysis" / "analysis.json")
+    if analysis:
+        j = analysis["jacobian"]
+        results["analysis"] = {
+            "paper_rel_error_p50": j["paper"]["rel_frobenius_error"]["p50"],
+            "oracle_rel_error_p50": j["oracle"]["rel_frobenius_error"]["p50"],
+            "small_moves_rel_error_p50": j.get("small_moves", {}).get("rel_frobenius_error", {}).get("p50"),
+            "chain_edges_safe": analysis["edges"]["chain_safe_fraction"],
+            "heuristic_edges_safe": analysis["edges"]["heuristic_safe_fraction"],
+            "palm_iou_p50": analysis["perception"]["palm_iou"].get("p50"),
+        }
+    return results

@@ -1,0 +1,157 @@
+"""`pps-drake sweep`: `reproduce` for each of several seeds, in parallel, and the spread of every figure.
+
+The paper reports one run of 40 trials; a sweep reports each figure as the mean over seeds with a 95 %
+confidence interval (Student's t) and the per-seed values. Each seed runs in its own folder
+(`DIR/seed-N`), independent and resumable, so a lost worker costs only its seed's current trial. Workers
+are local processes by default; with `scheduler`, the seeds go to a Dask distributed cluster (the
+optional extra `pip install .[cluster]`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import multiprocessing
+import re
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from pps_drake import paper
+from pps_drake.config import RunConfig, dump_config
+from pps_drake.errors import ConfigError, PpsError
+from pps_drake.fileio import write_atomic, write_json
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'0-9', '3' or '0,2,5-7' to a sorted list of distinct seeds."""
+    seeds = set()
+    for part in text.split(","):
+        m = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
+        if not m or (m.group(2) is not None and int(m.group(2)) < int(m.group(1))):
+            raise ConfigError(f"seeds must look like 0-9 or 0,2,5-7, not {text!r}")
+        seeds.update(range(int(m.group(1)), int(m.group(2) or m.group(1)) + 1))
+    return sorted(seeds)
+
+
+def run_seed(config_yaml: str, seed: int, out: str, until: str) -> dict:
+    """One seed's reproduce, in a worker (a top-level function, so that it pickles)."""
+    import logging
+
+    import pydrake.common  # noqa: F401  (sets up Drake's logger, which the next line quiets)
+    from pydrake.common.yaml import yaml_load_typed
+
+    from pps_drake.pipeline import Pipeline
+    logging.getLogger("drake").setLevel(logging.WARNING)
+    config = dataclasses.replace(yaml_load_typed(schema=RunConfig, data=config_yaml), seed=seed)
+    return Pipeline(config, out).run(until=until)
+
+
+def metrics(results: dict) -> dict[str, float]:
+    """The scalar figures of one run's results.json, by name (those its stages produced)."""
+    out: dict[str, float] = {}
+    for key in ("nodes", "chain_edges_shorter_than_mean", "heuristic_edges_added", "total_edges",
+                "mean_chain_edge_length"):
+        if key in results.get("exp1", {}):
+            out[f"exp1.{key}"] = results["exp1"][key]
+    if "exp2" in results:
+        out["exp2.trajectories"] = results["exp2"]["trajectories"]
+        out["exp2.bump"] = results["exp2"]["cluster_sizes"]["bump"]
+        out["exp2.learned_boundary"] = results["exp2"]["learned_boundary"]
+    for name, r in results.get("reach_reliability", {}).items():
+        for criterion, value in r.items():
+            out[f"reach.{name}.{criterion}"] = value
+    for name, g in results.get("grasp", {}).items():
+        for outcome, value in g["outcomes"].items():
+            out[f"grasp.{name}.{outcome}"] = value
+        out[f"grasp.{name}.ground_truth_grasp"] = g["ground_truth_grasp_rate"]
+        out[f"grasp.{name}.agreement"] = g["agreement"]
+    for aperture, r in results.get("exp9", {}).get("apertures", {}).items():
+        out[f"exp9.{aperture}.activation_rate"] = r["activation_rate"]
+    if "exp11" in results:
+        out["exp11.preshape_offset_px"] = results["exp11"]["preshape_offset"]["px"]
+    for key, value in results.get("analysis", {}).items():
+        if value is not None:
+            out[f"analysis.{key}"] = value
+    return {k: float(v) for k, v in out.items() if v is not None}
+
+
+def paper_value(name: str) -> float | None:
+    parts = name.split(".")
+    if parts[0] == "exp1":
+        return paper.EXPERIMENT_1.get(parts[1])
+    if parts[0] == "reach" and parts[2] == "l":
+        return paper.REACH_RELIABILITY[parts[1]]
+    if parts[0] == "grasp" and parts[1] in paper.GRASP_OUTCOMES:
+        from pps_drake.grasp import OUTCOMES
+        if parts[2] in OUTCOMES:
+            return paper.GRASP_OUTCOMES[parts[1]][OUTCOMES.index(parts[2])]
+    if name == "exp2.trajectories":
+        return paper.EXPERIMENT_2["trajectories"]
+    if name == "exp2.bump":
+        return paper.EXPERIMENT_2["bump"]
+    if name == "exp11.preshape_offset_px":
+        return paper.PRESHAPE_OFFSET_PX
+    return None
+
+
+def spread(per_seed: dict[int, dict[str, float]]) -> dict:
+    """Mean, 95 % confidence interval (Student's t over seeds) and per-seed values of every figure."""
+    names = sorted({k for m in per_seed.values() for k in m})
+    out = {}
+    for name in names:
+        values = {seed: m[name] for seed, m in per_seed.items() if name in m}
+        x = np.array(list(values.values()), float)
+        mean = float(x.mean())
+        if len(x) >= 2:
+            half = float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x)))
+            interval = [mean - half, mean + half]
+        else:
+            interval = None
+        out[name] = {"mean": mean, "ci95": interval, "per_seed": {str(s): v for s, v in values.items()},
+                     "paper": paper_value(name)}
+    return out
+
+
+def sweep_markdown(summary: dict, seeds: list[int]) -> str:
+    lines = [f"# Sweep over seeds {', '.join(map(str, seeds))}: mean and 95 % confidence interval", "",
+             "The paper reports one run (40 trials per evaluation); we report the spread over seeds.", "",
+             "| figure | mean | 95 % CI | paper | per seed |", "| --- | --- | --- | --- | --- |"]
+    for name, s in summary.items():
+        ci = "n/a" if s["ci95"] is None else f"[{s['ci95'][0]:.3g}, {s['ci95'][1]:.3g}]"
+        theirs = "" if s["paper"] is None else f"{s['paper']:.3g}"
+        lines.append(f"| {name} | {s['mean']:.3g} | {ci} | {theirs} | "
+                     + ", ".join(f"{v:.3g}" for v in s["per_seed"].values()) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def sweep(config: RunConfig, seeds: list[int], out: str | Path, jobs: int | None = None,
+          scheduler: str | None = None, until: str = "analysis", log=print) -> dict:
+    """Run every seed (resumably, each in DIR/seed-N) and write sweep.json and sweep.md."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    text = dump_config(config.validate())
+    write_atomic(out / "config.yaml", text)
+    folders = {seed: str(out / f"seed-{seed}") for seed in seeds}
+    if scheduler:
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise PpsError("--scheduler needs Dask distributed: pip install '.[cluster]'") from None
+        with Client(scheduler) as client:
+            futures = client.map(run_seed, [text] * len(seeds), seeds, [folders[s] for s in seeds],
+                                 [until] * len(seeds), pure=False)
+            results = dict(zip(seeds, client.gather(futures)))
+    else:
+        jobs = jobs or min(len(seeds), max(1, multiprocessing.cpu_count()))
+        # spawn, not fork: each worker builds its own Drake systems from scratch.
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {seed: pool.submit(run_seed, text, seed, folders[seed], until) for seed in seeds}
+            results = {}
+            for seed, future in futures.items():
+                results[seed] = future.result()
+                log(f"seed {seed}: done")
+    summary = spread({seed: metrics(r) for seed, r in results.items()})
+    write_json(out / "sweep.json", {"seeds": seeds, "figures": summary})
+    write_atomic(out / "sweep.md", sweep_markdown(summary, seeds))
+    return summary

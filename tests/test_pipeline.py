@@ -1,0 +1,79 @@
+"""reproduce and sweep: stages skipped when their inputs are unchanged, same seed same results, the spread."""
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from pps_drake.cli import main
+from pps_drake.config import BabbleSettings, RunConfig, dump_config, load_run_config
+from pps_drake.pipeline import Pipeline, load_profile, profile_path
+from pps_drake.sweep import metrics, parse_seeds, spread, sweep
+
+
+def test_the_paper_profile_is_the_default_config_and_the_quick_one_is_small():
+    assert dump_config(load_run_config(profile_path("paper"))) == dump_config(RunConfig())
+    quick = load_profile("quick")
+    assert quick.babble.nodes < 1000 and quick.reach.trials < 40
+    with pytest.raises(Exception, match="unknown profile"):
+        profile_path("huge")
+
+
+def test_same_seed_same_results_and_unchanged_stages_are_skipped(tmp_path):
+    config = load_profile("quick")
+    logs = []
+    first = Pipeline(config, tmp_path / "a", log=logs.append).run(until="babble")
+    second = Pipeline(config, tmp_path / "b").run(until="babble")
+    assert (tmp_path / "a" / "results.json").read_bytes() == (tmp_path / "b" / "results.json").read_bytes()
+    assert first["exp1"]["nodes"] == config.babble.nodes
+    graph_bytes = (tmp_path / "a" / "graph.npz").read_bytes()
+    Pipeline(config, tmp_path / "a", log=logs.append).run(until="babble")
+    assert logs[-1].startswith("babble: inputs unchanged, skipped")
+    assert (tmp_path / "a" / "graph.npz").read_bytes() == graph_bytes
+    report = (tmp_path / "a" / "report.md").read_text()
+    assert "## Experiment 1" in report and "drake 1.51.1" in report
+    # A changed input runs the stage again; another seed gives another graph.
+    other = Pipeline(dataclasses.replace(config, seed=1), tmp_path / "a", log=logs.append).run(until="babble")
+    assert logs[-1].startswith("babble: done")
+    assert other["exp1"] != first["exp1"]
+
+
+def test_reproduce_from_the_command_line_writes_the_report(tmp_path, capsys):
+    config = dataclasses.replace(RunConfig(), babble=BabbleSettings(nodes=40))
+    path = tmp_path / "tiny.yaml"
+    path.write_text(dump_config(config))
+    assert main(["reproduce", "--config", str(path), "--until", "babble", "--out", str(tmp_path / "run")]) == 0
+    assert "Experiment 1" in capsys.readouterr().out
+    results = json.loads((tmp_path / "run" / "results.json").read_text())
+    assert results["exp1"]["nodes"] == 40 and results["seed"] == 0
+    assert main(["reproduce", "--profile", "quick", "--config", str(tmp_path / "missing.yaml"),
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "config file not found" in capsys.readouterr().err
+
+
+def test_seed_lists_and_the_spread_over_seeds():
+    assert parse_seeds("0-3,7") == [0, 1, 2, 3, 7]
+    with pytest.raises(Exception, match="seeds must look like"):
+        parse_seeds("3-1")
+    per_seed = {0: {"a": 1.0, "b": 2.0}, 1: {"a": 3.0, "b": 2.0}, 2: {"a": 2.0}}
+    s = spread(per_seed)
+    assert s["a"]["mean"] == 2.0
+    half = 4.302652729911275 * 1.0 / np.sqrt(3)  # t(0.975, 2) * sd / sqrt(n)
+    assert np.allclose(s["a"]["ci95"], [2.0 - half, 2.0 + half])
+    assert s["b"]["ci95"] == [2.0, 2.0] and set(s["b"]["per_seed"]) == {"0", "1"}
+    assert metrics({"exp1": {"nodes": 5, "total_edges": 9}})["exp1.total_edges"] == 9.0
+
+
+def test_a_sweep_runs_two_seeds_through_a_local_dask_cluster(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    config = dataclasses.replace(RunConfig(), babble=BabbleSettings(nodes=30))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        summary = sweep(config, [0, 1], tmp_path, scheduler=cluster.scheduler_address, until="babble",
+                        log=lambda m: None)
+    assert set(summary["exp1.total_edges"]["per_seed"]) == {"0", "1"}
+    for seed in (0, 1):
+        results = json.loads((tmp_path / f"seed-{seed}" / "results.json").read_text())
+        assert results["seed"] == seed
+        assert summary["exp1.total_edges"]["per_seed"][str(seed)] == results["exp1"]["total_edges"]
+    assert "mean" in (tmp_path / "sweep.md").read_text()
