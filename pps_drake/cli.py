@@ -53,6 +53,15 @@ class _Progress:
               end="" if done < total else "\n", file=sys.stderr, flush=True)
 
 
+def _named_progress():
+    """A progress callback (name, done, total) that keeps one bar per name."""
+    bars = {}
+
+    def progress(name: str, done: int, total: int) -> None:
+        bars.setdefault(name, _Progress(name))(done, total)
+    return progress
+
+
 def _babble(args) -> int:
     import dataclasses
     from pps_drake.babble import babble
@@ -94,10 +103,7 @@ def _reach(args) -> int:
     config = dataclasses.replace(config, seed=config.seed if args.seed is None else args.seed,
                                  reach=reach_settings).validate()
     graph = PPSGraph.load(args.graph)
-    bars = {}
-
-    def progress(name, done, total):
-        bars.setdefault(name, _Progress(name))(done, total)
+    progress = _named_progress()
     results = ReachExperiments(config, graph, args.out, progress).run()
     write_reach_outputs(results, args.out, config)
     print(reach_markdown(results))
@@ -125,10 +131,7 @@ def _grasp(args) -> int:
     config_file = args.config or Path(args.reach) / "config.yaml"
     config = load_run_config(config_file)
     graph = PPSGraph.load(args.graph)
-    bars = {}
-
-    def progress(name, done, total):
-        bars.setdefault(name, _Progress(name))(done, total)
+    progress = _named_progress()
     results = GraspExperiments(config, graph, reach_results, args.out, progress).run()
     write_grasp_outputs(results, args.out, config)
     print(grasp_markdown(results))
@@ -139,10 +142,7 @@ def _grasp(args) -> int:
 def _reproduce(args) -> int:
     from pps_drake.pipeline import Pipeline, load_profile
     config = load_profile(args.profile, args.config, args.seed)
-    bars = {}
-
-    def progress(name, done, total):
-        bars.setdefault(name, _Progress(name))(done, total)
+    progress = _named_progress()
     Pipeline(config, args.out, progress, log=lambda m: print(m, file=sys.stderr)).run(until=args.until)
     print((Path(args.out) / "report.md").read_text())
     print(f"wrote {args.out}/report.md, results.json, stages.json, config.yaml and each stage's folder")
@@ -272,7 +272,7 @@ def make_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--until", choices=STAGES, default="analysis", help="stop after this stage")
     reproduce.set_defaults(run=_reproduce)
 
-    sweep = sub.add_parser("sweep", help="reproduce for several seeds in parallel; mean and 95 % CI of every figure",
+    sweep = sub.add_parser("sweep", help="reproduce for several seeds in parallel; mean and 95 %% CI of every figure",
                            description="Run `reproduce` for each seed (each in DIR/seed-N, resumable) on local worker "
                                        "processes or a Dask cluster, and write sweep.json and sweep.md.")
     sweep.add_argument("--seeds", required=True, help="e.g. 0-9 or 0,2,5-7")

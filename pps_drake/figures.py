@@ -142,7 +142,8 @@ def figure_12(results: dict, config, path) -> None:
     coloured by the agent's outcome, one panel per trial set."""
     from pps_drake.grasp_trials import RESULT_SETS
     from pps_drake.paper import GRASP_SETS
-    scene = config.world.scene
+    from pps_drake.placement import TABLE_HALF
+    (tx, ty), half = config.world.scene.table_xy, TABLE_HALF
     fig, axes = plt.subplots(2, 3, figsize=(10, 6.6), dpi=120, sharex=True, sharey=True)
     for ax, name in zip(axes.ravel(), RESULT_SETS):
         for outcome, color in OUTCOME_COLORS.items():
@@ -150,16 +151,17 @@ def figure_12(results: dict, config, path) -> None:
                            if r["grasp"]["agent"] == outcome]).reshape(-1, 2)
             ax.scatter(xy[:, 1], xy[:, 0], s=28, color=color, label=outcome.replace("_", " "), edgecolor="k",
                        linewidths=0.3)
-        ax.scatter([scene.robot_base_xyz[1]], [scene.robot_base_xyz[0]], marker="s", color="k", s=30)
+        ax.add_patch(plt.Rectangle((ty - half, tx - half), 2 * half, 2 * half, fill=False, color="k", linewidth=0.8))
+        ax.set_xlim(ty + half + 0.02, ty - half - 0.02)  # the robot's left on the right, seen from behind it
+        ax.set_ylim(tx - half - 0.02, tx + half + 0.02)
         ax.set_title(GRASP_SETS[name], fontsize=8)
         ax.set_aspect("equal")
-        ax.invert_xaxis()  # the robot's left on the right, as seen from behind the robot
     axes[0, 0].legend(fontsize=6, loc="lower left")
     for ax in axes[1]:
         ax.set_xlabel("y (m)")
     for ax in axes[:, 0]:
         ax.set_ylabel("x (m, away from the robot)")
-    fig.suptitle("Block placements by outcome (positions: experimenter's record)")
+    fig.suptitle("Block placements on the table top by outcome (positions: experimenter's record; robot below)")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -65,6 +65,9 @@ def summarize(records: list[dict]) -> dict:
             "ground_truth_reach_rate": sum(r["ground_truth"][r["target"]]["robot_contact"]
                                            and r["ground_truth"][r["target"]]["moved"] for r in records) / n,
             "agreement": sum(r["grasp"]["agrees"] for r in records) / n,
+            # the grasp itself: the agent says grasp exactly when the block was held all the way home
+            "grasp_agreement": sum((r["grasp"]["agent"] == "grasp") == (r["grasp"]["truth"] == "grasp")
+                                   for r in records) / n,
             "disagreements": [{"trial": r["key"], "agent": r["grasp"]["agent"], "truth": r["grasp"]["truth"]}
                               for r in records if not r["grasp"]["agrees"]]}
 
@@ -339,13 +342,13 @@ def grasp_markdown(results: dict) -> str:
     lines = ["# Grasp: Experiments 8-12, ours beside the paper's (Juett and Kuipers 2019, section 5)", "",
              "Outcome fractions as the agent classified them, ours (paper). Ground truth: the block held by both "
              "finger pads at every node of the way home.", "",
-             "| trial set | grasp | weak grasp | Palmar bump | bump | miss | ground-truth grasp | agent = truth |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| trial set | grasp | weak grasp | Palmar bump | bump | miss | ground-truth grasp | agent = truth "
+             "(all outcomes / grasp or not) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for name in RESULT_SETS:
         r, p = results[name], GRASP_OUTCOMES[name]
         cells = [f"{r['outcomes'][k]:.1%} ({v:.1%})" for k, v in zip(grasp.OUTCOMES, p)]
         lines.append(f"| {GRASP_SETS[name]} | " + " | ".join(cells)
-                     + f" | {r['ground_truth_grasp_rate']:.1%} | {r['agreement']:.0%} |")
+                     + f" | {r['ground_truth_grasp_rate']:.1%} | {r['agreement']:.0%} / {r['grasp_agreement']:.0%} |")
     lines += ["", "Experiment 9: Exp 7's trajectories at each aperture.", "",
               "| aperture | reach (observed) | reach (ground truth) | reflex activations | grasps |",
               "| --- | --- | --- | --- | --- |"]

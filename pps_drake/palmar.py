@@ -91,7 +91,14 @@ class PalmarBeamSensor(LeafSystem):
     def beam_broken(self, query: QueryObject) -> bool:
         if not self._watched:
             return False
-        for p_W in self.beam_points(query):
+        points = self.beam_points(query)
+        # Every point lies within half the beam's length of its middle: if no watched shape comes that
+        # close to the middle, none can hold a point (one query instead of BEAM_POINTS, most of the time).
+        middle = 0.5 * (points[0] + points[-1])
+        reach = 0.5 * np.linalg.norm(points[-1] - points[0]) + 1e-6
+        if not any(r.id_G in self._watched for r in query.ComputeSignedDistanceToPoint(middle, threshold=reach)):
+            return False
+        for p_W in points:
             if any(r.id_G in self._watched and r.distance < 0.0
                    for r in query.ComputeSignedDistanceToPoint(p_W, threshold=0.0)):
                 return True

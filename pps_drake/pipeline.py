@@ -191,7 +191,7 @@ def collect_results(out: Path, config: RunConfig) -> dict:
     if grasp:
         from pps_drake.grasp_trials import RESULT_SETS
         results["grasp"] = {n: {k: grasp[n][k] for k in ("outcomes", "ground_truth_grasp_rate", "activation_rate",
-                                                         "agreement", "disagreements")} for n in RESULT_SETS}
+                                                         "agreement", "grasp_agreement", "disagreements")} for n in RESULT_SETS}
         results["exp9"] = grasp["exp9"]
         results["exp10"] = {"criterion": grasp["exp10"]["criterion"], "trajectories": grasp["exp10"]["trajectories"]}
         results["exp11"] = {"preshape_offset": grasp["exp11"]["preshape_offset"]}

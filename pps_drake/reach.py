@@ -37,8 +37,14 @@ def cluster_ious(values) -> dict:
             "sizes": [int(bump.sum()), int((~bump).sum())], "separated": bool(gap > spread)}
 
 
+UNUSUAL_SHARE = 0.25  # an outcome this common is not "unusual": with few IOUs, noise around 1 can split off
+
+
 def exploration_done(clusters: dict, min_bumps: int) -> bool:
-    return clusters["separated"] and min(clusters["sizes"]) >= min_bumps
+    """Exp 2 ends when the clusters stand apart and the unusual one (the smaller, the bumps) holds at least
+    `min_bumps` values and at most UNUSUAL_SHARE of all (paper: 21 of 306)."""
+    bumps, typical = clusters["sizes"]
+    return clusters["separated"] and bumps >= min_bumps and bumps <= UNUSUAL_SHARE * (bumps + typical)
 
 
 # ---- Experiment 4: which intersection property predicts a bump ------------------------------------------
@@ -75,8 +81,10 @@ def intersection_tables(observations: list[dict]) -> dict:
 
 def choose_property(tables: dict) -> dict:
     """The mask and intersection cell with the highest P(bump), smoothed (b + 1) / (n + 2) so that a cell
-    seen once does not win; ties go to more bumps."""
-    scored = [((b + 1) / (n + 2), b, kind, c) for kind in MASK_KINDS for c, (b, n) in tables[kind].items()]
+    seen once does not win; ties go to more bumps. A cell never seen is no evidence and is not chosen
+    (unless no cell was seen at all)."""
+    scored = [((b + 1) / (n + 2), b, kind, c) for kind in MASK_KINDS for c, (b, n) in tables[kind].items()
+              if n > 0] or [(0.5, 0, "palm", "mask_and_depth")]
     p, bumps, kind, c = max(scored)
     return {"mask": kind, "cell": c, "p_bump_smoothed": p, "bumps": bumps, "trials": tables[kind][c][1]}
 
@@ -117,8 +125,12 @@ def distance_table(observations: list[dict], thresholds) -> dict:
 
 
 def choose_feature(table: dict) -> str:
-    """The feature whose smoothed P(bump | f < k), averaged over the thresholds, is highest."""
-    return max(FEATURES, key=lambda f: np.mean([(b + 1) / (n + 2) for b, n in table[f]]))
+    """The feature whose smoothed P(bump | f < k), averaged over the thresholds where it was seen, is
+    highest (a threshold no trial fell under is no evidence for or against a feature)."""
+    def score(f):
+        seen = [(b + 1) / (n + 2) for b, n in table[f] if n > 0]
+        return np.mean(seen) if seen else 0.0
+    return max(FEATURES, key=score)
 
 
 def depth_scale(graph: PPSGraph, fx: float, configured: float) -> float:

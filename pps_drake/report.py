@@ -57,12 +57,13 @@ def report_markdown(results: dict, timings: dict, versions: dict) -> str:
     if "grasp" in results:
         from pps_drake.grasp import OUTCOMES
         lines += ["## Experiments 8, 11, 12: grasp outcomes, ours (paper)", "",
-                  "| trial set | grasp | weak grasp | Palmar bump | bump | miss | ground-truth grasp | agent = truth |",
+                  "| trial set | grasp | weak grasp | Palmar bump | bump | miss | ground-truth grasp "
+                  "| agent = truth (all / grasp or not) |",
                   "| --- | --- | --- | --- | --- | --- | --- | --- |"]
         for name, g in results["grasp"].items():
             cells = [f"{g['outcomes'][k]:.1%} ({v:.1%})" for k, v in zip(OUTCOMES, paper.GRASP_OUTCOMES[name])]
             lines.append(f"| {paper.GRASP_SETS[name]} | " + " | ".join(cells)
-                         + f" | {_pct(g['ground_truth_grasp_rate'])} | {g['agreement']:.0%} |")
+                         + f" | {_pct(g['ground_truth_grasp_rate'])} | {g['agreement']:.0%} / {g['grasp_agreement']:.0%} |")
         lines += ["", "## Experiment 9: aperture", "",
                   "| aperture | reach observed | reach real | reflex activations | grasps |", "| --- | --- | --- | --- | --- |"]
         for a, r in results["exp9"]["apertures"].items():

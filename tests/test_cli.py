@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from pps_drake.cli import main, make_parser
+from pps_drake.config import dump_config
 
 
 def run(*args, **kwargs):
@@ -95,3 +96,26 @@ def test_reach_on_a_missing_graph_is_one_line(tmp_path):
     result = run("reach", "--graph", str(tmp_path / "none.npz"), "--out", str(tmp_path / "r"))
     assert result.returncode == 2 and "graph file not found" in result.stderr
     assert result.stderr.strip().count("\n") == 0 and "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda d: None, "no reach.json"),
+    (lambda d: (d / "reach.json").write_text("{not json"), "is not valid JSON"),
+    (lambda d: (d / "reach.json").write_text('{"exp2": {}}'), "the reach results lack"),
+])
+def test_grasp_on_missing_or_bad_reach_results_is_one_line(small_graph, tmp_path, make, words):
+    _, graph_path, config = small_graph
+    reach = tmp_path / "reach"
+    reach.mkdir()
+    make(reach)
+    (reach / "config.yaml").write_text(dump_config(config))
+    result = run("grasp", "--graph", str(graph_path), "--reach", str(reach), "--out", str(tmp_path / "g"))
+    assert result.returncode == 2 and words in result.stderr, result.stderr
+    assert result.stderr.strip().count("\n") == 0 and "Traceback" not in result.stderr
+
+
+def test_replay_of_a_folder_without_results_is_one_line(tmp_path):
+    result = run("replay", str(tmp_path), "--trial", "exp12/0", "--html", str(tmp_path / "x.html"))
+    assert result.returncode == 2 and "no grasp.json" in result.stderr
+    result = run("replay", str(tmp_path), "--trial", "exp12", "--html", str(tmp_path / "x.html"))
+    assert result.returncode == 2 and "SET/INDEX" in result.stderr

@@ -14,13 +14,14 @@ from pps_drake.sweep import metrics, parse_seeds, spread, sweep
 def test_the_paper_profile_is_the_default_config_and_the_quick_one_is_small():
     assert dump_config(load_run_config(profile_path("paper"))) == dump_config(RunConfig())
     quick = load_profile("quick")
-    assert quick.babble.nodes < 1000 and quick.reach.trials < 40
+    assert quick.reach.trials < 40 and quick.reach.exp2_max_trajectories < 100
     with pytest.raises(Exception, match="unknown profile"):
         profile_path("huge")
 
 
 def test_same_seed_same_results_and_unchanged_stages_are_skipped(tmp_path):
-    config = load_profile("quick")
+    quick = load_profile("quick")  # its first stage, on a smaller graph to keep the suite fast
+    config = dataclasses.replace(quick, babble=dataclasses.replace(quick.babble, nodes=300))
     logs = []
     first = Pipeline(config, tmp_path / "a", log=logs.append).run(until="babble")
     second = Pipeline(config, tmp_path / "b").run(until="babble")
@@ -77,3 +78,12 @@ def test_a_sweep_runs_two_seeds_through_a_local_dask_cluster(tmp_path):
         assert results["seed"] == seed
         assert summary["exp1.total_edges"]["per_seed"][str(seed)] == results["exp1"]["total_edges"]
     assert "mean" in (tmp_path / "sweep.md").read_text()
+
+
+def test_a_sweep_on_local_worker_processes_matches_the_single_runs(tmp_path):
+    config = dataclasses.replace(RunConfig(), babble=BabbleSettings(nodes=30))
+    summary = sweep(config, [0, 1], tmp_path / "sweep", jobs=2, until="babble", log=lambda m: None)
+    single = Pipeline(dataclasses.replace(config, seed=1), tmp_path / "single").run(until="babble")
+    assert summary["exp1.total_edges"]["per_seed"]["1"] == single["exp1"]["total_edges"]
+    assert (tmp_path / "sweep" / "seed-1" / "results.json").read_bytes() == \
+        (tmp_path / "single" / "results.json").read_bytes()

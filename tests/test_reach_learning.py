@@ -17,6 +17,14 @@ def test_iou_clusters_separate_bumps_from_no_change_without_a_fixed_threshold():
     assert not noise["separated"]
 
 
+def test_a_common_outcome_is_not_the_unusual_one():
+    # Twelve IOUs as the first four Exp 2 trajectories gave: a slightly spun block split off from still ones.
+    values = [0.995, 0.996, 0.997, 0.998, 0.994, 0.999, 0.996, 0.93, 0.935, 0.925, 0.94, 0.93]
+    clusters = reach.cluster_ious(values)
+    assert clusters["separated"] and clusters["sizes"][0] == 5
+    assert not reach.exploration_done(clusters, 5)  # 5 of 12 is no rare event: explore on
+
+
 def test_intersection_tables_and_the_chosen_property():
     observations = ([{"cells": {"palm": "mask_and_depth", "hand": "mask_and_depth", "edge": "mask_only"}, "bump": True}] * 7
                     + [{"cells": {"palm": "mask_and_depth", "hand": "mask_only", "edge": "mask_only"}, "bump": False}] * 3
@@ -79,3 +87,12 @@ def test_local_jacobian_on_the_graph_predicts_neighbour_centres(small_graph, tru
     i, J = fits[0]
     true = truth.image_jacobian(graph.q[i]).T * np.array([1.0, 1.0, 100.0])  # the same d scale
     assert J.shape == true.shape == (7, 3)
+
+
+def test_cells_and_thresholds_never_seen_are_no_evidence():
+    empty = {c: [0, 0] for c in reach.CELLS}
+    tables = {"palm": dict(empty), "hand": {**empty, "depth_only": [4, 9]}, "edge": dict(empty)}
+    assert reach.choose_property(tables)["cell"] == "depth_only"  # not an unseen cell at the prior's 1/2
+    table = {"f_u": [[0, 8], [0, 9], [1, 20]], "f_v": [[2, 6], [3, 10], [4, 12]], "f_d": [[0, 0], [0, 0], [0, 0]],
+             "f_c": [[0, 0], [0, 0], [3, 10]]}
+    assert reach.choose_feature(table) == "f_v"  # f_c's one seen threshold (4/12) is less than f_v's mean

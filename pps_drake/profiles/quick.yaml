@@ -1,5 +1,6 @@
-# The quick profile: every experiment, small (300 nodes, 6 placements, two Exp 9 apertures), in
-# minutes on a 2-core laptop. Copy and edit it, then run `pps-drake reproduce --config FILE --out DIR`.
+# The quick profile: every experiment, small (the 3000-node graph, 6 placements, Exp 2 up to 12
+# trajectories, Exp 9 at 0 and 100 %), in minutes on a 2-core laptop. Copy and edit it, then run
+# `pps-drake reproduce --config FILE --out DIR`.
 seed: 0
 world:
   mode: kinematic
@@ -48,16 +49,16 @@ perception:
   object_min_saturation: 30
   object_min_value: 20
 babble:
-  nodes: 300
+  nodes: 3000
   sigma_fraction: 0.1
   view_margin_px: 2.0
   max_proposals_per_node: 10000
-  checkpoint_every: 100
+  checkpoint_every: 250
 reach:
   trials: 6
   exp2_blocks: [red, green, blue]
   exp2_min_bumps: 4
-  exp2_max_trajectories: 24
+  exp2_max_trajectories: 12
   target_block: red
   apparent_change_iou: 0.8
   moved_threshold_m: 0.005
@@ -66,12 +67,12 @@ reach:
   jacobian_estimator: paper
   probe_delta: 0.05
 grasp:
-  exp9_apertures: [0.0, 50.0]
+  exp9_apertures: [0.0]
   reflex_drop_percent: 20.0
   preshape_offset_px: 0.0
   w2_step: 0.2
-  w2_max_steps: 2
+  w2_max_steps: 1
   exp12_max_rounds: 1
 analysis:
-  perception_nodes: 40
-  probe_nodes: 20
+  perception_nodes: 30
+  probe_nodes: 10
