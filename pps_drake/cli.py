@@ -104,7 +104,7 @@ def _reach(args) -> int:
                                  reach=reach_settings).validate()
     graph = PPSGraph.load(args.graph)
     progress = _named_progress()
-    results = ReachExperiments(config, graph, args.out, progress).run()
+    results = ReachExperiments(config, graph, args.out, progress, args.workers).run()
     write_reach_outputs(results, args.out, config)
     print(reach_markdown(results))
     print(f"wrote {args.out}/reach.json, reach.md, fig5.png, fig7.png, config.yaml")
@@ -132,7 +132,7 @@ def _grasp(args) -> int:
     config = load_run_config(config_file)
     graph = PPSGraph.load(args.graph)
     progress = _named_progress()
-    results = GraspExperiments(config, graph, reach_results, args.out, progress).run()
+    results = GraspExperiments(config, graph, reach_results, args.out, progress, args.workers).run()
     write_grasp_outputs(results, args.out, config)
     print(grasp_markdown(results))
     print(f"wrote {args.out}/grasp.json, grasp.md, fig9.png, fig11.png, fig12.png, config.yaml")
@@ -143,7 +143,8 @@ def _reproduce(args) -> int:
     from pps_drake.pipeline import Pipeline, load_profile
     config = load_profile(args.profile, args.config, args.seed)
     progress = _named_progress()
-    Pipeline(config, args.out, progress, log=lambda m: print(m, file=sys.stderr)).run(until=args.until)
+    Pipeline(config, args.out, progress, log=lambda m: print(m, file=sys.stderr),
+             workers=args.workers).run(until=args.until)
     print((Path(args.out) / "report.md").read_text())
     print(f"wrote {args.out}/report.md, results.json, stages.json, config.yaml and each stage's folder")
     return 0
@@ -190,6 +191,13 @@ def _count(text: str) -> int:
     return value
 
 
+def _workers(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"workers must be 0 (one per core) or more, not {text}")
+    return value
+
+
 def _seed(text: str) -> int:
     value = int(text)
     if value < 0:
@@ -230,6 +238,8 @@ def make_parser() -> argparse.ArgumentParser:
     reach.add_argument("--trials", type=_count, default=None, help="placements per evaluation (default 40)")
     reach.add_argument("--out", required=True, help="output folder")
     reach.add_argument("--config", default=None, help="a RunConfig YAML file (defaults otherwise)")
+    reach.add_argument("--workers", type=_workers, default=0,
+                        help="processes for the trials (default 0: one per core); the results do not depend on it")
     reach.set_defaults(run=_reach)
 
     grasp = sub.add_parser("grasp", help="Experiments 8-12: learn a reliable grasp with the Palmar reflex",
@@ -242,6 +252,8 @@ def make_parser() -> argparse.ArgumentParser:
     grasp.add_argument("--out", required=True, help="output folder")
     grasp.add_argument("--config", default=None,
                        help="a RunConfig YAML file (default: the reach folder's config.yaml, so that seed and world match)")
+    grasp.add_argument("--workers", type=_workers, default=0,
+                        help="processes for the trials (default 0: one per core); the results do not depend on it")
     grasp.set_defaults(run=_grasp)
 
     analyze = sub.add_parser("analyze", help="check what the agent learned against Drake's ground truth",
@@ -270,6 +282,8 @@ def make_parser() -> argparse.ArgumentParser:
                                                           "(copy one from pps_drake/profiles/)")
     reproduce.add_argument("--seed", type=_seed, default=None, help="seed (default: the profile's, 0)")
     reproduce.add_argument("--until", choices=STAGES, default="analysis", help="stop after this stage")
+    reproduce.add_argument("--workers", type=_workers, default=0,
+                        help="processes for the trials (default 0: one per core); the results do not depend on it")
     reproduce.set_defaults(run=_reproduce)
 
     sweep = sub.add_parser("sweep", help="reproduce for several seeds in parallel; mean and 95 %% CI of every figure",

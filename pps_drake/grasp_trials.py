@@ -22,7 +22,8 @@ from pps_drake.errors import PpsError
 from pps_drake.fileio import write_atomic, write_json
 from pps_drake.graph import PPSGraph
 from pps_drake.jacobian import jacobian_step, scaled_centers
-from pps_drake.trials import JacobianSource, Plan, ReachWorld
+from pps_drake.parallel import TrialJob, TrialPool
+from pps_drake.trials import JacobianSource, Plan
 
 CHECKPOINT_SCHEMA = "pps_drake.grasp-checkpoint/1"
 REACH_SETS = ("exp3", "exp5", "exp6", "exp7")
@@ -76,8 +77,9 @@ class GraspExperiments:
     """Experiments 8-12 in order, on the reach results of the same graph, seed and world."""
 
     def __init__(self, config: RunConfig, graph: PPSGraph, reach_results: dict, out_dir: str | Path,
-                 progress: Callable[[str, int, int], None] | None = None):
+                 progress: Callable[[str, int, int], None] | None = None, workers: int = 1):
         config.validate()
+        self.workers = workers
         self.config, self.graph, self.reach, self.out = config, graph, reach_results, Path(out_dir)
         self.settings = config.grasp
         self.color = config.reach.target_block
@@ -106,58 +108,55 @@ class GraspExperiments:
                                "reach results); delete it to start over")
             self.records = saved["records"]
         self.boundary = reach_results["exp2"]["learned_boundary"]
-        self._world: ReachWorld | None = None
-        self._poses: dict[int, dict] = {}
+        self.pool: TrialPool | None = None
 
     # ---- plumbing --------------------------------------------------------------------------------------
-    @property
-    def world(self) -> ReachWorld:
-        if self._world is None:
-            self._world = ReachWorld(self.config, self.graph, [self.color], reflex=True)
-        return self._world
+    def _batch(self, name: str, trials: list[tuple[str, int, tuple, float]]) -> dict[str, dict]:
+        """Run (or recall from the checkpoint) trials (key, placement i, policy, aperture); records by key.
 
-    def poses(self, i: int) -> dict:
-        """Placement i, as the reach experiments drew it (the same rng key), checked against their record."""
-        if i not in self._poses:
-            poses = self.world.place_blocks(np.random.default_rng([self.config.seed, 1, i]))
+        The placements are the reach experiments' (the same rng keys), checked against their records."""
+        todo = [TrialJob(key, (self.config.seed, 1, i), (self.color,), True, policy, aperture, meta={"i": i})
+                for key, i, policy, aperture in trials if key not in self.records]
+        done_count = [len(trials) - len(todo)]
+
+        def done(job: TrialJob, record: dict) -> None:
+            i = job.meta["i"]
             recorded = np.array(self.reach["exp7"]["trials"][i]["placement"][self.color])
-            if not np.allclose(poses[self.color].translation(), recorded, atol=1e-9):
+            if not np.allclose(record["placement"][self.color], recorded, atol=1e-9):
                 raise PpsError(f"placement {i} differs from the reach results' (another seed or world config?)")
-            self._poses[i] = poses
-        return self._poses[i]
-
-    def _trial(self, key: str, i: int, plan: Plan | Callable, aperture: float = 100.0) -> dict:
-        """Run (or recall from the checkpoint) one trial on placement i."""
-        if key not in self.records:
-            choose = plan if callable(plan) else (lambda objects: plan)
-            record = self.world.trial(self.poses(i), choose, aperture)
             record.pop("object_masks", None)
-            record.update(key=key, placement_index=i, target=self.color)
+            record.update(key=job.key, placement_index=i, target=self.color)
             record["grasp"] = score(record, self.boundary, self.settings.reflex_drop_percent, self.color)
-            self.records[key] = record
+            self.records[job.key] = record
             write_json(self.checkpoint, {"schema": CHECKPOINT_SCHEMA, "fingerprint": self.fingerprint,
                                          "records": self.records})
-        return self.records[key]
+            done_count[0] += 1
+            self.progress(name, done_count[0], len(trials))
+        self.pool.run(todo, done)
+        return {key: self.records[key] for key, *_ in trials}
 
-    def _set(self, name: str, make: Callable[[int], tuple[Plan | Callable, float]]) -> list[dict]:
-        out = []
-        for i in range(self.trials):
-            plan, aperture = make(i)
-            out.append(self._trial(f"{name}/{i}", i, plan, aperture))
-            self.progress(name, i + 1, self.trials)
-        return out
+    def _set(self, name: str, policy_of: Callable[[int], tuple], aperture: float) -> list[tuple]:
+        """One trial per placement: (key, i, policy, aperture)."""
+        return [(f"{name}/{i}", i, policy_of(i), aperture) for i in range(self.trials)]
 
     # ---- the experiments -------------------------------------------------------------------------------
     def run(self) -> dict:
+        with TrialPool(self.config, self.graph, self.workers) as self.pool:
+            return self._run()
+
+    def _run(self) -> dict:
         results = {}
-        # Exp 8: the reach trajectories of Exps 3, 5, 6, 7 again, with the reflex on.
-        for name in REACH_SETS:
-            trials = self.reach[name]["trials"]
-            results[f"exp8_{name}"] = self._set(f"exp8_{name}", lambda i: (replay_plan(trials[i]), 100.0))
-        # Exp 9: Exp 7's trajectories with narrower apertures (100 % is Exp 8's).
-        exp9 = {100.0: results["exp8_exp7"]}
+        # Exp 8: the reach trajectories of Exps 3, 5, 6, 7 again, with the reflex on; and Exp 9: Exp 7's
+        # trajectories with narrower apertures (100 % is Exp 8's). All planned already: one batch.
+        sets = {f"exp8_{name}": self._set(f"exp8_{name}", lambda i, n=name: ("plan", replay_plan(self.reach[n]["trials"][i])),
+                                          100.0) for name in REACH_SETS}
         for a in self.settings.exp9_apertures:
-            exp9[float(a)] = self._set(f"exp9_{a:g}", lambda i: (replay_plan(self.reach["exp7"]["trials"][i]), a))
+            sets[f"exp9_{a:g}"] = self._set(f"exp9_{a:g}", lambda i: ("plan", replay_plan(self.reach["exp7"]["trials"][i])),
+                                            float(a))
+        records = self._batch("exps 8, 9", [t for trials in sets.values() for t in trials])
+        for name, trials in sets.items():
+            results[name] = [records[key] for key, *_ in trials]
+        exp9 = {100.0: results["exp8_exp7"], **{float(a): results[f"exp9_{a:g}"] for a in self.settings.exp9_apertures}}
         rates = {a: summarize(r)["activation_rate"] for a, r in exp9.items()}
         aperture = grasp.choose_aperture(rates)
         # Exp 10: cosine similarities of eq. 14's vectors against the activations of Exp 8 (Exp 7's reaches).
@@ -166,9 +165,10 @@ class GraspExperiments:
         tables = grasp.cosine_tables(vectors, activated)
         criterion = grasp.approach_criterion(tables)
         offset = self._preshape_offset(results)
-        # Exp 11: aligned n_f, q_f* by eq. 13, pre-shape q_p* by eq. 15.
-        planner = Exp11Planner(self.config, self.graph, self.reach["exp4"]["chosen"], criterion, offset)
-        results["exp11"] = self._set("exp11", lambda i: (planner.choose, aperture))
+        # Exp 11: aligned n_f, q_f* by eq. 13, pre-shape q_p* by eq. 15 (planned at home, in the worker).
+        planner = ("exp11", self.reach["exp4"]["chosen"], criterion, offset)
+        exp11 = self._batch("exp11", self._set("exp11", lambda i: planner, aperture))
+        results["exp11"] = list(exp11.values())
         # Exp 12: the wrist angle w2 copied from the nearest successful grasp.
         exp12, examples, rounds = self._exp12(results["exp11"], aperture)
         results["exp12"] = exp12
@@ -208,9 +208,8 @@ class GraspExperiments:
         rounds = []
         for round_index in range(self.settings.exp12_max_rounds):
             have = {e["placement_index"] for e in examples}
-            for i, record in current.items():
-                if record["grasp"]["agent"] == "grasp" and i not in have:
-                    examples.append(self._w2_search(record, aperture))
+            examples += self._w2_searches([r for i, r in current.items()
+                                           if r["grasp"]["agent"] == "grasp" and i not in have], aperture)
             if not examples:
                 break
             nearest = {i: grasp.nearest_example(self._final_q(exp11[i]), examples) for i in current}
@@ -218,14 +217,17 @@ class GraspExperiments:
                     or (current[i]["grasp"]["agent"] != "grasp" and nearest[i] != assigned[i])]
             if not redo:
                 break
-            for k, i in enumerate(redo):
+            trials = []
+            for i in redo:
                 example = examples[nearest[i]]
                 plan = replay_plan_of(exp11[i])
                 plan.w2 = example["ideal_w2"]
                 plan.info = {**plan.info, "w2_example": example["source"], "w2": example["ideal_w2"]}
-                current[i] = self._trial(f"exp12/round{round_index}/{i}", i, plan, aperture)
+                trials.append((f"exp12/round{round_index}/{i}", i, ("plan", plan), aperture))
                 assigned[i] = nearest[i]
-                self.progress(f"exp12 round {round_index}", k + 1, len(redo))
+            records = self._batch(f"exp12 round {round_index}", trials)
+            for (key, i, *_) in trials:
+                current[i] = records[key]
             rounds.append({"round": round_index, "retried": len(redo), "examples": len(examples),
                            "grasps": sum(r["grasp"]["agent"] == "grasp" for r in current.values())})
         if not examples:  # nothing to copy from: Exp 12 is Exp 11
@@ -235,41 +237,51 @@ class GraspExperiments:
     def _final_q(self, record: dict) -> np.ndarray:
         return np.asarray(record["q_f_star"] if record["q_f_star"] is not None else self.graph.q[record["n_f"]])
 
-    def _w2_search(self, record: dict, aperture: float) -> dict:
-        """The longest run of successful w2 values (one w2 at every node) around the one the example
-        succeeded with (its final node's own, or the one it was given), stepping outwards."""
+    def _w2_searches(self, successes: list[dict], aperture: float) -> list[dict]:
+        """For each success, the longest run of successful w2 values (one w2 at every node) around the one it
+        succeeded with (its final node's own, or the one it was given), stepping outwards 1, 2, ... steps
+        until a failure or the joint limit. The searches advance together, one step of each per batch."""
         s = self.settings
-        source = record["key"]
-        lower, upper = (np.array(self.graph.meta[k]) for k in ("joint_lower", "joint_upper"))
-        centre = float(record["w2"] if record.get("w2") is not None else self._final_q(record)[grasp.W2])
-        tried = {}
+        lower, upper = (np.array(self.graph.meta[k])[grasp.W2] for k in ("joint_lower", "joint_upper"))
+        centres = [float(r["w2"] if r.get("w2") is not None else self._final_q(r)[grasp.W2]) for r in successes]
+        tried = [dict() for _ in successes]  # per search: step k -> (w2, grasp?)
+        alive = [{0} for _ in successes]  # the steps to try next (0 first, then the two directions)
+        for wave in range(s.w2_max_steps + 1):
+            trials = []
+            for n, (record, centre) in enumerate(zip(successes, centres)):
+                for k in sorted(alive[n]):
+                    plan = replay_plan_of(record)
+                    plan.w2 = centre + k * s.w2_step
+                    trials.append((f"exp12/search/{record['key']}/{k:+d}", record["placement_index"], ("plan", plan),
+                                   aperture))
+            if not trials:
+                break
+            records = self._batch(f"exp12 w2 search, step {wave}", trials)
+            for n, (record, centre) in enumerate(zip(successes, centres)):
+                nxt = set()
+                for k in alive[n]:
+                    ok = records[f"exp12/search/{record['key']}/{k:+d}"]["grasp"]["agent"] == "grasp"
+                    tried[n][k] = (centre + k * s.w2_step, ok)
+                    if ok and wave < s.w2_max_steps:
+                        for step in ((-1, 1) if k == 0 else (int(np.sign(k)),)):
+                            w2 = centre + (k + step) * s.w2_step
+                            if lower <= w2 <= upper:
+                                nxt.add(k + step)
+                alive[n] = nxt
+        return [self._example(record, centre, t) for record, centre, t in zip(successes, centres, tried)]
 
-        def attempt(k: int) -> bool:
-            w2 = centre + k * s.w2_step
-            plan = replay_plan_of(record)
-            plan.w2 = w2
-            r = self._trial(f"exp12/search/{source}/{k:+d}", record["placement_index"], plan, aperture)
-            tried[k] = (w2, r["grasp"]["agent"] == "grasp")
-            return tried[k][1]
-
-        succeeded_at_centre = attempt(0)
-        if succeeded_at_centre:
-            for direction in (-1, 1):
-                for step in range(1, s.w2_max_steps + 1):
-                    w2 = centre + direction * step * s.w2_step
-                    if not lower[grasp.W2] <= w2 <= upper[grasp.W2] or not attempt(direction * step):
-                        break
+    def _example(self, record: dict, centre: float, tried: dict) -> dict:
         ks = sorted(tried)
         values = np.array([tried[k][0] for k in ks])
         ok = np.array([tried[k][1] for k in ks])
-        if ok.any():
-            low, high = grasp.succeeding_range(values, ok, ks.index(0) if succeeded_at_centre else int(np.argmax(ok)))
+        if tried[0][1]:
+            low, high = grasp.succeeding_range(values, ok, ks.index(0))
             ideal = (low + high) / 2
         else:  # the grasp did not repeat with one w2 at every node: keep the final node's own
             low = high = ideal = centre
-        return {"source": source, "placement_index": record["placement_index"],
-                "q_final": self._final_q(record).tolist(), "w2_range": [low, high], "ideal_w2": float(ideal),
-                "repeated_at_own_w2": succeeded_at_centre,
+        return {"source": record["key"], "placement_index": record["placement_index"],
+                "q_final": self._final_q(record).tolist(),
+                "w2_range": [low, high], "ideal_w2": float(ideal), "repeated_at_own_w2": bool(tried[0][1]),
                 "tried": [{"w2": tried[k][0], "grasp": tried[k][1]} for k in ks]}
 
     def _results(self, results, exp9, rates, aperture, tables, criterion, offset, examples, rounds) -> dict:

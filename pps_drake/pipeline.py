@@ -65,8 +65,10 @@ def versions() -> dict:
 
 class Pipeline:
     def __init__(self, config: RunConfig, out: str | Path, progress: Callable[[str, int, int], None] | None = None,
-                 log: Callable[[str], None] | None = None):
+                 log: Callable[[str], None] | None = None, workers: int = 0):
+        """`workers`: processes for the trials (0: one per core). The results do not depend on it."""
         self.config = config.validate()
+        self.workers = workers
         self.out = Path(out)
         self.progress = progress or (lambda *a: None)
         self.log = log or (lambda message: None)
@@ -150,7 +152,7 @@ class Pipeline:
         from pps_drake.graph import PPSGraph
         from pps_drake.trials import ReachExperiments, write_reach_outputs
         graph = PPSGraph.load(self.paths["graph"])
-        results = ReachExperiments(self.config, graph, self.paths["reach"], self.progress).run()
+        results = ReachExperiments(self.config, graph, self.paths["reach"], self.progress, self.workers).run()
         write_reach_outputs(results, self.paths["reach"], self.config)
 
     def _grasp(self) -> None:
@@ -158,7 +160,8 @@ class Pipeline:
         from pps_drake.grasp_trials import GraspExperiments, write_grasp_outputs
         graph = PPSGraph.load(self.paths["graph"])
         reach_results = json.loads((self.paths["reach"] / "reach.json").read_text())
-        results = GraspExperiments(self.config, graph, reach_results, self.paths["grasp"], self.progress).run()
+        results = GraspExperiments(self.config, graph, reach_results, self.paths["grasp"], self.progress,
+                                   self.workers).run()
         write_grasp_outputs(results, self.paths["grasp"], self.config)
 
     def _analysis(self) -> None:

@@ -44,7 +44,7 @@ def run_seed(config_yaml: str, seed: int, out: str, until: str) -> dict:
     from pps_drake.pipeline import Pipeline
     logging.getLogger("drake").setLevel(logging.WARNING)
     config = dataclasses.replace(yaml_load_typed(schema=RunConfig, data=config_yaml), seed=seed)
-    return Pipeline(config, out).run(until=until)
+    return Pipeline(config, out, workers=1).run(until=until)  # the seeds are the parallelism
 
 
 def metrics(results: dict) -> dict[str, float]:

@@ -27,11 +27,12 @@ from pps_drake.grasp import return_intersections, with_wrist
 from pps_drake.palmar import PAD_BODIES
 from pps_drake.perception import (depth_range, iou, object_mask_by_hue, pack_masks, perceive_objects,
                                   unpack_masks)
+from pps_drake.parallel import TrialJob, TrialPool
 from pps_drake.placement import sample_unoccluded_placements
 from pps_drake import reach
 from pps_drake.world import build_world, follow_path
 
-CHECKPOINT_SCHEMA = "pps_drake.reach-checkpoint/1"
+CHECKPOINT_SCHEMA = "pps_drake.reach-checkpoint/2"
 
 
 @dataclass
@@ -57,6 +58,18 @@ class Plan:
         if self.w2 is not None:
             configurations = list(with_wrist(np.array(configurations).reshape(-1, 7), self.w2))
         return configurations, nodes
+
+
+def plan_of(graph: PPSGraph, choice) -> Plan:
+    """A `Plan` from a policy's choice: a Plan, or (n_f, q_f* or None, info) for a reach to n_f."""
+    if isinstance(choice, Plan):
+        return choice
+    n_f, q_final, info = choice
+    path = graph.shortest_path(graph.home, n_f) if n_f != graph.home else [graph.home]
+    if q_final is None:
+        return Plan(path=path, n_f=int(n_f), info=info)
+    return Plan(path=path, n_f=int(n_f), extra=[np.asarray(q_final, float)], replace_last=len(path) > 1,
+                q_f_star=np.asarray(q_final, float), info=info)
 
 
 class ReachWorld:
@@ -90,16 +103,7 @@ class ReachWorld:
         return self.frames[-1]
 
     def plan(self, choice) -> Plan:
-        """A `Plan` from a policy's choice: a Plan, or (n_f, q_f* or None, info) for a reach to n_f."""
-        if isinstance(choice, Plan):
-            return choice
-        n_f, q_final, info = choice
-        graph = self.graph
-        path = graph.shortest_path(graph.home, n_f) if n_f != graph.home else [graph.home]
-        if q_final is None:
-            return Plan(path=path, n_f=int(n_f), info=info)
-        return Plan(path=path, n_f=int(n_f), extra=[np.asarray(q_final, float)], replace_last=len(path) > 1,
-                    q_f_star=np.asarray(q_final, float), info=info)
+        return plan_of(self.graph, choice)
 
     def trial(self, poses: dict, choose: Callable, aperture: float = 100.0) -> dict:
         """One trajectory: perceive at home, let `choose(objects)` plan it (a `Plan`, or (n_f, q_f*, info)),
@@ -250,19 +254,54 @@ class JacobianSource:
         return np.clip(q, self.lower, self.upper)
 
 
+class ReachPolicy:
+    """The reach policies of Exps 3, 5, 6 and 7, choosing n_f (and q_f*) from the target seen at home."""
+
+    def __init__(self, config: RunConfig, graph: PPSGraph, name: str, prop: dict, feature: str):
+        self.graph, self.name, self.prop, self.feature = graph, name, prop, feature
+        self.estimator = config.reach.jacobian_estimator
+        self.jacobians = JacobianSource(config, graph)
+        self.centers = scaled_centers(graph.palm_center, self.jacobians.scale)
+
+    def __call__(self, objects, rng: np.random.Generator):
+        graph, name = self.graph, self.name
+        if name == "exp3" or not objects:
+            return int(rng.integers(graph.n_nodes)), None, {"policy": "random node"}
+        target = objects[0]
+        candidates = reach.candidate_final_nodes(graph, target.mask, target.depth_range, self.prop)
+        if len(candidates) == 0:
+            return int(rng.integers(graph.n_nodes)), None, {"policy": "no candidates: random node"}
+        if name == "exp5":
+            return int(rng.choice(candidates)), None, {"policy": "random candidate", "candidates": len(candidates)}
+        goal = scaled_centers(target.center, self.jacobians.scale)
+        distance = reach.feature_distances(self.centers[candidates], goal)[self.feature]
+        distance = np.where(np.isfinite(distance), distance, np.inf)
+        n_f = int(candidates[int(np.argmin(distance))])
+        info = {"policy": f"closest candidate by {self.feature}", "candidates": len(candidates),
+                "distance": float(np.min(distance))}
+        if name == "exp6":
+            return n_f, None, info
+        jacobian = self.jacobians(n_f)
+        if jacobian is None:
+            return n_f, None, {**info, "jacobian": f"{self.estimator}: undetermined"}
+        q_star = jacobian_step(graph.q[n_f], self.centers[n_f], goal, jacobian)
+        return n_f, self.jacobians.clip(q_star), {**info, "jacobian": f"eq. 13 step ({self.estimator})"}
+
+
 class ReachExperiments:
     """Experiments 2-7 in order, each trial checkpointed in DIR/reach.checkpoint.json."""
 
     def __init__(self, config: RunConfig, graph: PPSGraph, out_dir: str | Path,
-                 progress: Callable[[str, int, int], None] | None = None):
+                 progress: Callable[[str, int, int], None] | None = None, workers: int = 1):
         self.config, self.graph, self.out = config, graph, Path(out_dir)
+        self.workers = workers
         self.settings = config.reach
         self.progress = progress or (lambda *a: None)
         self.checkpoint = self.out / "reach.checkpoint.json"
         self.fingerprint = config_fingerprint(config, "world", "perception", "reach") + f"graph nodes {graph.n_nodes} edges {len(graph.edges)} " \
                                                  f"q-sum {graph.q.sum():.12g}"
-        self.records = {"exp2": [], "exp3": [], "exp5": [], "exp6": [], "exp7": []}
-        self._jacobians = JacobianSource(config, graph)
+        # Exp 2 is a sequence; the evaluations are keyed by placement (they finish in any order).
+        self.records = {"exp2": [], "exp3": {}, "exp5": {}, "exp6": {}, "exp7": {}}
         if self.checkpoint.exists():
             saved = json.loads(self.checkpoint.read_text())
             if saved.get("schema") != CHECKPOINT_SCHEMA or saved.get("fingerprint") != self.fingerprint:
@@ -278,42 +317,54 @@ class ReachExperiments:
         return np.random.default_rng([self.config.seed, *key])
 
     def run(self) -> dict:
-        graph, s = self.graph, self.settings
-        # Exp 2: explore with three blocks until the unusual outcome has enough examples.
-        explore = ReachWorld(self.config, graph, s.exp2_blocks)
+        with TrialPool(self.config, self.graph, self.workers) as pool:
+            return self._run(pool)
+
+    def _run(self, pool: TrialPool) -> dict:
+        graph, s, seed = self.graph, self.settings, self.config.seed
+        # Exp 2: explore with three blocks until the unusual outcome has enough examples. With several
+        # workers the next trajectories run ahead; those past the stopping point are dropped, unread.
         records = self.records["exp2"]
         clusters = reach.cluster_ious([v for r in records for v in r["ious"]])
+        ahead: dict[int, object] = {}
         while not reach.exploration_done(clusters, s.exp2_min_bumps) and len(records) < s.exp2_max_trajectories:
             t = len(records)
-            poses = explore.place_blocks(self._rng(2, t, 0))
-            n_f = int(self._rng(2, t, 1).integers(graph.n_nodes))
-            record = explore.trial(poses, lambda objects: (n_f, None, {"policy": "random node"}))
-            records.append(record)
+            for u in range(t, min(t + pool.workers, s.exp2_max_trajectories)):
+                if u not in ahead:
+                    n_f = int(self._rng(2, u, 1).integers(graph.n_nodes))
+                    plan = plan_of(graph, (n_f, None, {"policy": "random node"}))
+                    ahead[u] = pool.submit(TrialJob(f"exp2/{u}", (seed, 2, u, 0), tuple(s.exp2_blocks), False,
+                                                    ("plan", plan)))
+            records.append(ahead.pop(t).result())
             self._save()
             clusters = reach.cluster_ious([v for r in records for v in r["ious"]])
             self.progress("exp2", len(records), s.exp2_max_trajectories)
+        for future in ahead.values():
+            future.cancel()
         boundary = clusters["boundary"] if clusters["boundary"] is not None else s.apparent_change_iou
-        observations = exp2_observations(graph, records, boundary, explore.scale)
+        scale = JacobianSource(self.config, graph).scale
+        observations = exp2_observations(graph, records, boundary, scale)
         tables = reach.intersection_tables(observations)
         prop = reach.choose_property(tables)
         fig5 = reach.distance_table(observations, s.distance_thresholds)
         feature = reach.choose_feature(fig5)
-        # Exps 3, 5, 6, 7: the same single-block placements.
-        single = ReachWorld(self.config, graph, [s.target_block])
-        centers = scaled_centers(graph.palm_center, single.scale)
+        # Exps 3, 5, 6, 7: the same single-block placements, every trial independent of the others.
+        names = ("exp3", "exp5", "exp6", "exp7")
+        jobs = [TrialJob(f"{name}/{i}", (seed, 1, i), (s.target_block,), False,
+                         ("reach", name, prop, feature, (seed, int(name[3:]), i)))
+                for name in names for i in range(s.trials) if str(i) not in self.records[name]]
+
+        def done(job: TrialJob, record: dict) -> None:
+            name, i = job.key.split("/")
+            record["outcome"] = self._score(record, boundary, s.target_block)
+            self.records[name][i] = record
+            self._save()
+            self.progress(name, len(self.records[name]), s.trials)
+        pool.run(jobs, done)
         results = {}
-        for name in ("exp3", "exp5", "exp6", "exp7"):
-            chooser = self._policy(name, prop, feature, centers, single.scale)
-            records = self.records[name]
-            for i in range(len(records), s.trials):
-                poses = single.place_blocks(self._rng(1, i))
-                rng = self._rng(int(name[3:]), i)
-                record = single.trial(poses, lambda objects: chooser(objects, rng))
-                record["outcome"] = self._score(record, boundary, s.target_block)
-                records.append(record)
-                self._save()
-                self.progress(name, len(records), s.trials)
-            results[name] = {"reliability": reach.reliability(records), "trials": records}
+        for name in names:
+            trials = [self.records[name][str(i)] for i in range(s.trials)]
+            results[name] = {"reliability": reach.reliability(trials), "trials": trials}
         exp2 = self.records["exp2"]
         return {
             "exp2": {"trajectories": len(exp2), "iou_values": [v for r in exp2 for v in r["ious"]],
@@ -322,37 +373,9 @@ class ReachExperiments:
                      "separated": clusters["separated"], "records": exp2},
             "exp4": {"tables": tables, "chosen": prop},
             "fig5": {"thresholds": list(s.distance_thresholds), "table": fig5, "chosen_feature": feature},
-            "depth_scale_px_per_m": single.scale,
+            "depth_scale_px_per_m": scale,
             **results,
         }
-
-    def _policy(self, name, prop, feature, centers, scale):
-        graph = self.graph
-
-        def choose(objects, rng):
-            if name == "exp3" or not objects:
-                return int(rng.integers(graph.n_nodes)), None, {"policy": "random node"}
-            target = objects[0]
-            candidates = reach.candidate_final_nodes(graph, target.mask, target.depth_range, prop)
-            if len(candidates) == 0:
-                return int(rng.integers(graph.n_nodes)), None, {"policy": "no candidates: random node"}
-            if name == "exp5":
-                return int(rng.choice(candidates)), None, {"policy": "random candidate",
-                                                           "candidates": len(candidates)}
-            goal = scaled_centers(target.center, scale)
-            distance = reach.feature_distances(centers[candidates], goal)[feature]
-            distance = np.where(np.isfinite(distance), distance, np.inf)
-            n_f = int(candidates[int(np.argmin(distance))])
-            info = {"policy": f"closest candidate by {feature}", "candidates": len(candidates),
-                    "distance": float(np.min(distance))}
-            if name == "exp6":
-                return n_f, None, info
-            jacobian = self._jacobians(n_f)
-            if jacobian is None:
-                return n_f, None, {**info, "jacobian": f"{self.settings.jacobian_estimator}: undetermined"}
-            q_star = jacobian_step(graph.q[n_f], centers[n_f], goal, jacobian)
-            return n_f, self._jacobians.clip(q_star), {**info, "jacobian": f"eq. 13 step ({self.settings.jacobian_estimator})"}
-        return choose
 
     def _score(self, record: dict, boundary: float, color: str) -> dict:
         """Fig. 7: l a bump seen at the final node, m a bump seen at all, r a real contact that moved it."""

@@ -19,11 +19,12 @@ class Interrupt(Exception):
 
 
 def synthetic_trial(calls, stop_after=None):
-    def trial(self, poses, choose):
+    def trial(self, poses, choose, aperture=100.0):
         calls.append(1)
         if stop_after is not None and len(calls) > stop_after:
             raise Interrupt()
-        n_f, q_final, info = choose([])
+        plan = self.plan(choose([]))
+        n_f, info = plan.n_f, plan.info
         rng = np.random.default_rng(n_f)
         graph = self.graph
         ious = [float(rng.choice([rng.uniform(0.0, 0.3), rng.uniform(0.95, 1.0)], p=[0.3, 0.7])) for _ in poses]
