@@ -152,8 +152,9 @@ def approach_criterion(tables: dict) -> dict:
 # ---- Experiment 11: choosing n_f and the pre-shape (eq. 15) -------------------------------------------------
 def aligned_candidate(graph: PPSGraph, candidates: np.ndarray, target_axis: np.ndarray,
                       axis_abs_cosine: float = 0.0) -> int | None:
-    """The candidate final node whose gripper vector g_f meets the target's axis at the learned |cosine|
-    (paper: the one minimising |C(g_f, o)|, i.e. a learned level of 0). None without any usable candidate."""
+    """The candidate final node whose gripper vector g_f meets the target's axis at |cosine| nearest
+    `axis_abs_cosine`: by default 0, the paper's Exp 11 (the one minimising |C(g_f, o)|). None without any
+    usable candidate."""
     candidates = np.asarray(candidates, int)
     if len(candidates) == 0:
         return None

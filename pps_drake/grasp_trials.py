@@ -165,8 +165,8 @@ class GraspExperiments:
         tables = grasp.cosine_tables(vectors, activated)
         criterion = grasp.approach_criterion(tables)
         offset = self._preshape_offset(results)
-        # Exp 11: aligned n_f, q_f* by eq. 13, pre-shape q_p* by eq. 15 (planned at home, in the worker).
-        planner = ("exp11", self.reach["exp4"]["chosen"], criterion, offset)
+        # Exp 11: n_f across the axis, q_f* by eq. 13, pre-shape q_p* by eq. 15 (planned at home, in the worker).
+        planner = ("exp11", self.reach["exp4"]["chosen"], offset)
         exp11 = self._batch("exp11", self._set("exp11", lambda i: planner, aperture))
         results["exp11"] = list(exp11.values())
         # Exp 12: the wrist angle w2 copied from the nearest successful grasp.
@@ -290,7 +290,10 @@ class GraspExperiments:
                                                 "outcomes": summarize(r)["outcomes"]}
                                      for a, r in sorted(exp9.items())},
                        "chosen_aperture": aperture}
-        out["exp10"] = {"tables": tables, "criterion": criterion, "trajectories": len(results["exp8_exp7"])}
+        activations = sum(r["grasp"]["activated"] for r in results["exp8_exp7"])
+        out["exp10"] = {"tables": tables, "criterion": criterion, "trajectories": len(results["exp8_exp7"]),
+                        "activations": activations,
+                        "agrees_with_paper": criterion["motion_cosine"] == 1.0 and criterion["axis_abs_cosine"] == 0.0}
         out["exp11"]["preshape_offset"] = offset
         out["exp12"]["examples"] = examples
         out["exp12"]["rounds"] = rounds
@@ -309,12 +312,13 @@ def replay_plan_of(record: dict) -> Plan:
 
 
 class Exp11Planner:
-    """Exp 11's policy: among the candidate final nodes (eq. 11) the one whose gripper vector meets the
-    target's axis at the learned cosine, q_f* by eq. 13, the pre-shape q_p* by eq. 15 reached through
-    its nearest node n_n, then the straight final motion to q_f*."""
+    """Exp 11's policy, as the paper gives it (section 5.3.2): among the candidate final nodes (eq. 11) the
+    one minimising |C(g_f, o)|, q_f* by eq. 13, the pre-shape q_p* by eq. 15 reached through its nearest
+    node n_n, then the straight final motion from q_p* to q_f*. (Exp 10's own conclusion is reported
+    beside it: the paper's agent used what its Exp 10 found, which this method encodes.)"""
 
-    def __init__(self, config: RunConfig, graph: PPSGraph, prop: dict, criterion: dict, offset: dict):
-        self.graph, self.prop, self.criterion, self.offset = graph, prop, criterion, offset
+    def __init__(self, config: RunConfig, graph: PPSGraph, prop: dict, offset: dict):
+        self.graph, self.prop, self.offset = graph, prop, offset
         self.jacobians = JacobianSource(config, graph)
         self.centers = scaled_centers(graph.palm_center, self.jacobians.scale)
 
@@ -324,22 +328,22 @@ class Exp11Planner:
             return Plan(path=[graph.home], n_f=graph.home, info={"policy": "no target seen: stay home"})
         target = objects[0]
         candidates = reach.candidate_final_nodes(graph, target.mask, target.depth_range, self.prop)
-        n_f = grasp.aligned_candidate(graph, candidates, target.axis, self.criterion["axis_abs_cosine"])
+        n_f = grasp.aligned_candidate(graph, candidates, target.axis)
         if n_f is None:
             return Plan(path=[graph.home], n_f=graph.home,
                         info={"policy": "no usable candidate: stay home", "candidates": len(candidates)})
         path = graph.shortest_path(graph.home, n_f) if n_f != graph.home else [graph.home]
-        info = {"policy": "candidate aligned with the target's axis", "candidates": len(candidates),
-                "cos_g_f_o": grasp.cosine(graph.palm_center[n_f] - graph.hand_center[n_f], target.axis)}
+        g_f = graph.palm_center[n_f] - graph.hand_center[n_f]
+        info = {"policy": "candidate with g_f across the target's axis", "candidates": len(candidates),
+                "cos_g_f_o": grasp.cosine(g_f, target.axis)}
         jacobian = self.jacobians(n_f)
         if jacobian is None:
             return Plan(path=path, n_f=n_f, info={**info, "jacobian": "undetermined: n_f as stored"})
         goal = scaled_centers(target.center, self.jacobians.scale)
         q_final = self.jacobians.clip(jacobian_step(graph.q[n_f], self.centers[n_f], goal, jacobian))
-        if self.offset["px"] <= 0 or self.criterion["motion_cosine"] <= 0:
-            info["preshape"] = "none (no offset learned, or the data do not favour a motion along g_f)"
+        if self.offset["px"] <= 0:
+            info["preshape"] = "none (no activation to learn the offset from)"
             return Plan(path=path, n_f=n_f, extra=[q_final], replace_last=len(path) > 1, q_f_star=q_final, info=info)
-        g_f = graph.palm_center[n_f] - graph.hand_center[n_f]
         q_pre = self.jacobians.clip(grasp.preshape_configuration(q_final, g_f, self.offset["px"], jacobian))
         n_n = grasp.nearest_node(graph, q_pre)
         path_n = graph.shortest_path(graph.home, n_n) if n_n != graph.home else [graph.home]
@@ -369,9 +373,10 @@ def grasp_markdown(results: dict) -> str:
                      f"| {r['activation_rate']:.1%} | {r['outcomes']['grasp']:.1%} |")
     c = results["exp10"]["criterion"]
     lines += ["", f"Chosen aperture: {results['exp9']['chosen_aperture']:g} % (paper: 100 %; {EXPERIMENT_9}).", "",
-              f"Experiment 10 ({results['exp10']['trajectories']} trajectories): activations are likeliest at "
-              f"C = {c['motion_cosine']:g} among the hand and motion vectors and at |C| = {c['axis_abs_cosine']:g} "
-              f"with the target's axis (paper: {EXPERIMENT_10}).", "",
+              f"Experiment 10 ({results['exp10']['trajectories']} trajectories, {results['exp10']['activations']} "
+              f"activations): activations are likeliest at C = {c['motion_cosine']:g} among the hand and motion "
+              f"vectors and at |C| = {c['axis_abs_cosine']:g} with the target's axis (paper: {EXPERIMENT_10}). "
+              f"Exp 11 plans as the paper's agent did: n_f minimising |C(g_f, o)|, the pre-shape of eq. 15.", "",
               "| pooled | -1 | -0.5 | 0 | 0.5 | 1 |", "| --- | --- | --- | --- | --- | --- |",
               "| hand and motion pairs | " + " | ".join(f"{a}/{n}" for a, n in c["pooled_motion"].values()) + " |",
               "| pairs with the axis, by abs(C) | | | " + " | ".join(f"{a}/{n}" for a, n in c["pooled_axis"].values())

@@ -67,7 +67,7 @@ class TrialRunner:
                 self._policies[cache] = ReachPolicy(self.config, self.graph, name, prop, feature)
             rng = np.random.default_rng(list(rng_key))
             return lambda objects: self._policies[cache](objects, rng)
-        if kind == "exp11":  # ("exp11", prop, criterion, offset)
+        if kind == "exp11":  # ("exp11", prop, offset)
             cache = ("exp11", repr(spec[1:]))
             if cache not in self._policies:
                 self._policies[cache] = Exp11Planner(self.config, self.graph, *spec[1:])

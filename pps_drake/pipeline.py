@@ -196,7 +196,7 @@ def collect_results(out: Path, config: RunConfig) -> dict:
         results["grasp"] = {n: {k: grasp[n][k] for k in ("outcomes", "ground_truth_grasp_rate", "activation_rate",
                                                          "agreement", "grasp_agreement", "disagreements")} for n in RESULT_SETS}
         results["exp9"] = grasp["exp9"]
-        results["exp10"] = {"criterion": grasp["exp10"]["criterion"], "trajectories": grasp["exp10"]["trajectories"]}
+        results["exp10"] = {k: grasp["exp10"][k] for k in ("criterion", "trajectories", "activations", "agrees_with_paper")}
         results["exp11"] = {"preshape_offset": grasp["exp11"]["preshape_offset"]}
         results["exp12"] = {"examples": len(grasp["exp12"]["examples"]), "rounds": grasp["exp12"]["rounds"]}
     analysis = _read(out / "analysis" / "analysis.json")

@@ -72,7 +72,8 @@ def report_markdown(results: dict, timings: dict, versions: dict) -> str:
         c = results["exp10"]["criterion"]
         lines += ["", f"Chosen aperture {results['exp9']['chosen_aperture']:g} % (paper: 100 %; {paper.EXPERIMENT_9}).", "",
                   "## Experiment 10: the approach criterion", "",
-                  f"From {results['exp10']['trajectories']} trajectories: activations likeliest at C = "
+                  f"From {results['exp10']['trajectories']} trajectories ({results['exp10']['activations']} activations): "
+                  f"activations likeliest at C = "
                   f"{c['motion_cosine']:g} among the hand and motion vectors, |C| = {c['axis_abs_cosine']:g} with "
                   f"the target's axis (paper: {paper.EXPERIMENT_10}).", "",
                   f"Exp 11's pre-shape offset: {results['exp11']['preshape_offset']['px']:.1f} px "
