@@ -386,7 +386,7 @@ def grasp_markdown(results: dict) -> str:
               "activations; paper: 21 px on its robot).", "",
               f"Experiment 12: {len(results['exp12']['examples'])} example grasps; rounds: "
               + ", ".join(f"{r['retried']} retried, {r['grasps']} grasps" for r in results["exp12"]["rounds"]) + ".", ""]
-    disagreements = [d for name in RESULT_SETS for d in results[name]["disagreements"]]
+    disagreements = list({d["trial"]: d for name in RESULT_SETS for d in results[name]["disagreements"]}.values())
     if disagreements:
         lines += ["Where the agent's classification and the ground truth differ:", ""]
         lines += [f"- {d['trial']}: agent {d['agent']}, truth {d['truth']}" for d in disagreements]

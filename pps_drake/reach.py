@@ -17,11 +17,13 @@ FEATURES = ("f_u", "f_v", "f_d", "f_c")
 
 
 # ---- Experiment 2: the typical and the unusual outcome --------------------------------------------------
+SEPARATION = 3.0  # the gap between two real clusters: bumps (IOU <= 0.34) and still blocks (>= 0.86) here
 def cluster_ious(values) -> dict:
     """Two clusters of IOU values by 1-D k-means: the typical outcome (no change) and the unusual (bump).
 
     The boundary is the midpoint of the two centroids; `separated` says whether the clusters stand apart
-    (the empty gap between them wider than either's spread), so that noise around 1 is not taken for bumps.
+    (the empty gap between them wider than SEPARATION times either's spread), so that noise around 1 (a
+    block spun a little) is not taken for bumps.
     """
     x = np.asarray(values, float)
     if len(x) < 2 or np.ptp(x) == 0:
@@ -34,7 +36,7 @@ def cluster_ious(values) -> dict:
     gap = x[~bump].min() - x[bump].max()
     spread = max(x[bump].std(), x[~bump].std())
     return {"boundary": float(boundary), "centroids": [float(low), float(high)],
-            "sizes": [int(bump.sum()), int((~bump).sum())], "separated": bool(gap > spread)}
+            "sizes": [int(bump.sum()), int((~bump).sum())], "separated": bool(gap > SEPARATION * spread)}
 
 
 UNUSUAL_SHARE = 0.25  # an outcome this common is not "unusual": with few IOUs, noise around 1 can split off

@@ -79,7 +79,7 @@ def report_markdown(results: dict, timings: dict, versions: dict) -> str:
                   f"Exp 11's pre-shape offset: {results['exp11']['preshape_offset']['px']:.1f} px "
                   f"({results['exp11']['preshape_offset']['source']}; paper: {paper.PRESHAPE_OFFSET_PX:g} px). "
                   f"Exp 12: {results['exp12']['examples']} example grasps.", ""]
-        disagreements = [d for g in results["grasp"].values() for d in g["disagreements"]]
+        disagreements = list({d["trial"]: d for g in results["grasp"].values() for d in g["disagreements"]}.values())
         lines += [f"Agent and ground truth disagree on {len(disagreements)} trials"
                   + (": " + ", ".join(f"{d['trial']} (agent {d['agent']}, truth {d['truth']})" for d in disagreements)
                      if disagreements else "."), ""]

@@ -341,7 +341,8 @@ class ReachExperiments:
             self.progress("exp2", len(records), s.exp2_max_trajectories)
         for future in ahead.values():
             future.cancel()
-        boundary = clusters["boundary"] if clusters["boundary"] is not None else s.apparent_change_iou
+        # The learned boundary only where the clusters stand apart; else the agent's innate apparent-change level.
+        boundary = clusters["boundary"] if clusters["separated"] else s.apparent_change_iou
         scale = JacobianSource(self.config, graph).scale
         observations = exp2_observations(graph, records, boundary, scale)
         tables = reach.intersection_tables(observations)

@@ -19,10 +19,12 @@ def test_iou_clusters_separate_bumps_from_no_change_without_a_fixed_threshold():
 
 def test_a_common_outcome_is_not_the_unusual_one():
     # Twelve IOUs as the first four Exp 2 trajectories gave: a slightly spun block split off from still ones.
-    values = [0.995, 0.996, 0.997, 0.998, 0.994, 0.999, 0.996, 0.93, 0.935, 0.925, 0.94, 0.93]
+    values = [0.93, 0.933, 0.939, 0.941, 0.944, 0.971, 0.972, 0.975, 1.0, 1.0, 1.0, 1.0]
     clusters = reach.cluster_ious(values)
-    assert clusters["separated"] and clusters["sizes"][0] == 5
-    assert not reach.exploration_done(clusters, 5)  # 5 of 12 is no rare event: explore on
+    assert clusters["sizes"][0] == 5 and not clusters["separated"]  # a gap of 0.03 is no gap at this spread
+    assert not reach.exploration_done(clusters, 5)
+    wide = reach.cluster_ious([0.99] * 7 + [0.05, 0.1, 0.2, 0.15, 0.1])  # real bumps, but 5 of 12 is no rare event
+    assert wide["separated"] and not reach.exploration_done(wide, 5)
 
 
 def test_intersection_tables_and_the_chosen_property():

@@ -1,4 +1,4 @@
-# The quick profile: every experiment, small (the 3000-node graph, 6 placements, Exp 2 up to 12
+# The quick profile: every experiment, small (the 3000-node graph, 6 placements, Exp 2 up to 40
 # trajectories, Exp 9 at 0 and 100 %), in minutes on a 2-core laptop. Copy and edit it, then run
 # `pps-drake reproduce --config FILE --out DIR`.
 seed: 0
@@ -57,8 +57,8 @@ babble:
 reach:
   trials: 6
   exp2_blocks: [red, green, blue]
-  exp2_min_bumps: 4
-  exp2_max_trajectories: 12
+  exp2_min_bumps: 8
+  exp2_max_trajectories: 40
   target_block: red
   apparent_change_iou: 0.8
   moved_threshold_m: 0.005
