@@ -177,32 +177,21 @@ def _analyze(args) -> int:
     return 0
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 2:
-        raise argparse.ArgumentTypeError(f"must be an integer of at least 2, not {text}")
-    return value
+def _int_at_least(minimum: int, what: str):
+    """An argparse type: an integer of at least `minimum`, or a one-line error naming `what` it must be."""
+    def parse(text: str) -> int:
+        value = int(text)
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{what}, not {text}")
+        return value
+    parse.__name__ = "integer"  # argparse's "invalid integer value: 'x'" for non-numbers
+    return parse
 
 
-def _count(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, not {text}")
-    return value
-
-
-def _workers(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"workers must be 0 (one per core) or more, not {text}")
-    return value
-
-
-def _seed(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, not {text}")
-    return value
+_positive = _int_at_least(2, "must be an integer of at least 2")
+_count = _int_at_least(1, "must be a positive integer")
+_workers = _int_at_least(0, "workers must be 0 (one per core) or more")
+_seed = _int_at_least(0, "seed must be a non-negative integer")
 
 
 def make_parser() -> argparse.ArgumentParser:

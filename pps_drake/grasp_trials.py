@@ -31,13 +31,17 @@ RESULT_SETS = ("exp8_exp3", "exp8_exp5", "exp8_exp6", "exp8_exp7", "exp11", "exp
 
 
 def replay_plan(record: dict) -> Plan:
-    """The planned trajectory of a reach trial, to repeat it (Exp. 8)."""
-    q_final = record.get("q_f_star")
+    """The plan a saved trial followed, to repeat it (Exp 8 repeats the reach trials; Exp 12 repeats
+    Exp 11's with another w2). Reach results written before plans were recorded give only q_f*, which
+    then takes the place of n_f, as it did in the trial."""
     path = [int(n) for n in record["path"]]
-    if q_final is None:
-        return Plan(path=path, n_f=int(record["n_f"]), info=record.get("info", {}))
-    return Plan(path=path, n_f=int(record["n_f"]), extra=[np.asarray(q_final, float)],
-                replace_last=len(path) > 1, q_f_star=np.asarray(q_final, float), info=record.get("info", {}))
+    q_final = None if record.get("q_f_star") is None else np.asarray(record["q_f_star"], float)
+    if "extra" in record:
+        extra, replace_last = [np.asarray(q, float) for q in record["extra"]], bool(record["replace_last"])
+    else:
+        extra, replace_last = ([] if q_final is None else [q_final]), q_final is not None and len(path) > 1
+    return Plan(path=path, n_f=int(record["n_f"]), extra=extra, replace_last=replace_last, q_f_star=q_final,
+                info=dict(record.get("info", {})))
 
 
 def score(record: dict, boundary: float, drop_percent: float, color: str) -> dict:
@@ -220,7 +224,7 @@ class GraspExperiments:
             trials = []
             for i in redo:
                 example = examples[nearest[i]]
-                plan = replay_plan_of(exp11[i])
+                plan = replay_plan(exp11[i])
                 plan.w2 = example["ideal_w2"]
                 plan.info = {**plan.info, "w2_example": example["source"], "w2": example["ideal_w2"]}
                 trials.append((f"exp12/round{round_index}/{i}", i, ("plan", plan), aperture))
@@ -250,7 +254,7 @@ class GraspExperiments:
             trials = []
             for n, (record, centre) in enumerate(zip(successes, centres)):
                 for k in sorted(alive[n]):
-                    plan = replay_plan_of(record)
+                    plan = replay_plan(record)
                     plan.w2 = centre + k * s.w2_step
                     trials.append((f"exp12/search/{record['key']}/{k:+d}", record["placement_index"], ("plan", plan),
                                    aperture))
@@ -300,15 +304,6 @@ class GraspExperiments:
         out["agreement"] = {name: out[name]["agreement"] for name in RESULT_SETS}
         out["learned_boundary"] = self.boundary  # Exp 2's IOU boundary, with which the outcomes were scored
         return out
-
-
-def replay_plan_of(record: dict) -> Plan:
-    """The plan a grasp trial followed, to repeat it (with another w2)."""
-    extra = [np.asarray(q, float) for q in record.get("extra", [])]
-    q_final = record.get("q_f_star")
-    return Plan(path=[int(n) for n in record["path"]], n_f=int(record["n_f"]), extra=extra,
-                replace_last=bool(record.get("replace_last", False)),
-                q_f_star=None if q_final is None else np.asarray(q_final, float), info=dict(record.get("info", {})))
 
 
 class Exp11Planner:

@@ -54,7 +54,7 @@ def node_cloud(graph: PPSGraph, truth) -> PointCloud:
 def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool = False,
            meshcat: Meshcat | None = None) -> dict:
     """Run the trial again with Meshcat recording; write the HTML; return what the replay saw."""
-    from pps_drake.grasp_trials import replay_plan_of, score
+    from pps_drake.grasp_trials import replay_plan, score
     from pps_drake.trials import ReachWorld
     run_dir = Path(run_dir)
     record, stage, results = find_trial(run_dir, trial)
@@ -76,7 +76,7 @@ def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool =
                           rgba=Rgba(0.1, 0.4, 1.0, 0.6))
     visualizer = world.world.meshcat_visualizer
     visualizer.StartRecording()
-    plan = replay_plan_of(record)
+    plan = replay_plan(record)
     plan.w2 = record.get("w2")
     again = world.trial(poses, lambda objects: plan, record.get("commanded_aperture", 100.0))
     visualizer.StopRecording()
