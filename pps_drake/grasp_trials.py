@@ -173,8 +173,10 @@ class GraspExperiments:
         planner = ("exp11", self.reach["exp4"]["chosen"], offset)
         exp11 = self._batch("exp11", self._set("exp11", lambda i: planner, aperture))
         results["exp11"] = list(exp11.values())
-        # Exp 12: the wrist angle w2 copied from the nearest successful grasp.
-        exp12, examples, rounds = self._exp12(results["exp11"], aperture)
+        # Exp 12: the wrist angle w2 copied from the nearest successful grasp, among all the agent has seen
+        # with this aperture (Exp 8's, made with the hand fully open, and Exp 11's).
+        earlier = [r for name in REACH_SETS for r in results[f"exp8_{name}"]] if aperture == 100.0 else []
+        exp12, examples, rounds = self._exp12(results["exp11"], aperture, earlier)
         results["exp12"] = exp12
         return self._results(results, exp9, rates, aperture, tables, criterion, offset, examples, rounds)
 
@@ -203,17 +205,19 @@ class GraspExperiments:
         return {"px": float(np.mean(lengths)), "source": "mean final motion of the Exp 8 activations",
                 "activations": len(lengths)}
 
-    def _exp12(self, exp11: list[dict], aperture: float):
-        """Exp 12: a linear w2 search around each successful grasp, then every trial with the ideal w2 of
-        its nearest example; again while new successes (new examples) change a failing trial's nearest."""
+    def _exp12(self, exp11: list[dict], aperture: float, earlier: list[dict]):
+        """Exp 12: a linear w2 search around each successful grasp (the earlier ones and Exp 11's), then
+        every Exp 11 trial with the ideal w2 of its nearest example; again while new successes (new
+        examples) change a failing trial's nearest example."""
         examples: list[dict] = []
         current = dict(enumerate(exp11))
         assigned: dict[int, int] = {}
         rounds = []
         for round_index in range(self.settings.exp12_max_rounds):
-            have = {e["placement_index"] for e in examples}
-            examples += self._w2_searches([r for i, r in current.items()
-                                           if r["grasp"]["agent"] == "grasp" and i not in have], aperture)
+            have = {e["source"] for e in examples}
+            pool = (earlier if round_index == 0 else []) + list(current.values())
+            examples += self._w2_searches([r for r in pool if r["grasp"]["agent"] == "grasp" and r["key"] not in have],
+                                          aperture)
             if not examples:
                 break
             nearest = {i: grasp.nearest_example(self._final_q(exp11[i]), examples) for i in current}

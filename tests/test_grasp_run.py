@@ -37,7 +37,7 @@ def stand_in(calls, graph, stop_after=None):
         # grasp holds with each node's own w2, or a w2 from 0.2 below to 0.4 above the final node's own.
         activated = aperture >= 50.0 and (plan.n_f % 2 == 0 or "across" in plan.info.get("policy", ""))
         own_w2 = (graph.q[plan.n_f] if plan.q_f_star is None else plan.q_f_star)[6]
-        held = activated and (plan.w2 is None or -0.25 < plan.w2 - own_w2 < 0.45)
+        held = bool(activated and (plan.w2 is None or -0.25 < plan.w2 - own_w2 < 0.45))
         home = [plan.path[k] for k in range(len(plan.path) - 1, -1, -1)]
         return {"placement": {c: X.translation().tolist() for c, X in poses.items()},
                 "path": plan.path, "n_f": plan.n_f,
@@ -96,8 +96,14 @@ def test_the_sequence_learns_between_experiments_checkpoints_and_resumes(setup, 
     if whole["exp11"]["preshape_offset"]["px"] > 0:  # learned from Exp 8's activations
         assert whole["exp11"]["preshape_offset"]["source"].startswith("mean final motion")
     assert whole["exp11"]["outcomes"]["grasp"] > 0 and whole["exp12"]["examples"]
+    sources = {e["source"].split("/")[0] for e in whole["exp12"]["examples"]}
+    assert {"exp11"} <= sources and sources & {"exp8_exp3", "exp8_exp5", "exp8_exp6", "exp8_exp7"}  # earlier grasps too
     lower, upper = graph.meta["joint_lower"][6], graph.meta["joint_upper"][6]
     for example in whole["exp12"]["examples"]:  # the search stepped 0.2 rad each way until it failed
+        low, high = example["w2_range"]
+        assert low <= example["ideal_w2"] <= high
+        if example["source"].startswith("exp12/"):  # an Exp 12 success: its search starts at the w2 it was given
+            continue
         own = example["q_final"][6]
         ks = [k for k in (-1, 0, 1, 2) if lower <= own + 0.2 * k <= upper]  # succeed, within the limits
         assert np.allclose(example["w2_range"], [own + 0.2 * min(ks), own + 0.2 * max(ks)])
