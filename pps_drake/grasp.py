@@ -53,11 +53,21 @@ def return_intersections(graph: PPSGraph, nodes: list[int], target_masks: np.nda
     return meets_mask & meets_depth
 
 
-def classify_outcome(activated: bool, changed: bool, held_at: np.ndarray) -> str:
+def stored_hand_seen(graph: PPSGraph, nodes: list[int]) -> np.ndarray:
+    """Whether the graph holds a hand percept for each node (the hand was in view when it was stored);
+    a node without one can say nothing about the object being in the hand."""
+    nodes = np.asarray(nodes, int)
+    return np.isfinite(graph.hand_depth_range[nodes]).all(axis=1) if len(nodes) else np.zeros(0, bool)
+
+
+def classify_outcome(activated: bool, changed: bool, held_at: np.ndarray, known: np.ndarray | None = None) -> str:
     """Section 5.1.1: after an activation, the return shows the object with the hand at every node
     (grasp), at some (weak grasp) or at none (Palmar bump, if the object did move); without one, the
-    reach outcomes: bump (the object changed) or miss."""
+    reach outcomes: bump (the object changed) or miss. `known` marks the nodes with a stored hand
+    percept; the others are left out (default: all count)."""
     held_at = np.asarray(held_at, bool)
+    if known is not None:
+        held_at = held_at[np.asarray(known, bool)]
     if activated and held_at.size and held_at.all():
         return "grasp"
     if activated and held_at.any():

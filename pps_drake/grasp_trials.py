@@ -44,13 +44,15 @@ def replay_plan(record: dict) -> Plan:
                 info=dict(record.get("info", {})))
 
 
-def score(record: dict, boundary: float, drop_percent: float, color: str) -> dict:
-    """The agent's outcome from its senses, and the ground truth's, side by side (section 5.1.1)."""
+def score(record: dict, boundary: float, drop_percent: float, color: str, graph: PPSGraph | None = None) -> dict:
+    """The agent's outcome from its senses, and the ground truth's, side by side (section 5.1.1). With the
+    graph, nodes of the way home that hold no stored hand percept are left out of the agent's check."""
     apertures = np.asarray(record["apertures"], float)
     activated = grasp.reflex_activated(apertures, np.full(len(apertures), record["commanded_aperture"]),
                                        drop_percent)
     changed = bool(record["ious"]) and bool(record["ious"][0] < boundary)
-    agent = grasp.classify_outcome(activated, changed, record.get("return_hand_meets", []))
+    known = None if graph is None else grasp.stored_hand_seen(graph, record.get("return_nodes", []))
+    agent = grasp.classify_outcome(activated, changed, record.get("return_hand_meets", []), known)
     t = record["ground_truth"][color]
     truth = grasp.classify_outcome(record["reflex_active_truth"], t["robot_contact"] and t["moved"],
                                    record.get("return_held_truth", []))
@@ -121,6 +123,9 @@ class GraspExperiments:
         The placements are the reach experiments' (the same rng keys), checked against their records."""
         todo = [TrialJob(key, (self.config.seed, 1, i), (self.color,), True, policy, aperture, meta={"i": i})
                 for key, i, policy, aperture in trials if key not in self.records]
+        for key, *_ in trials:  # scored again from what was recorded: scoring is not simulation
+            if key in self.records:
+                self.records[key]["grasp"] = self._score(self.records[key])
         done_count = [len(trials) - len(todo)]
 
         def done(job: TrialJob, record: dict) -> None:
@@ -130,7 +135,7 @@ class GraspExperiments:
                 raise PpsError(f"placement {i} differs from the reach results' (another seed or world config?)")
             record.pop("object_masks", None)
             record.update(key=job.key, placement_index=i, target=self.color)
-            record["grasp"] = score(record, self.boundary, self.settings.reflex_drop_percent, self.color)
+            record["grasp"] = self._score(record)
             self.records[job.key] = record
             write_json(self.checkpoint, {"schema": CHECKPOINT_SCHEMA, "fingerprint": self.fingerprint,
                                          "records": self.records})
@@ -138,6 +143,9 @@ class GraspExperiments:
             self.progress(name, done_count[0], len(trials))
         self.pool.run(todo, done)
         return {key: self.records[key] for key, *_ in trials}
+
+    def _score(self, record: dict) -> dict:
+        return score(record, self.boundary, self.settings.reflex_drop_percent, self.color, self.graph)
 
     def _set(self, name: str, policy_of: Callable[[int], tuple], aperture: float) -> list[tuple]:
         """One trial per placement: (key, i, policy, aperture)."""

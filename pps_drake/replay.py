@@ -84,6 +84,6 @@ def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool =
     write_atomic(Path(html), meshcat.StaticHtml())
     seen = {"trial": trial, "stage": stage, "sim_time_s": again["sim_time"], "ious": again["ious"]}
     if stage == "grasp" and results.get("learned_boundary") is not None:
-        result = score(again, results["learned_boundary"], config.grasp.reflex_drop_percent, color)
+        result = score(again, results["learned_boundary"], config.grasp.reflex_drop_percent, color, graph)
         seen.update(outcome=result["agent"], saved_outcome=record["grasp"]["agent"])
     return seen

@@ -96,3 +96,16 @@ def test_the_w2_search_keeps_the_run_around_the_start_and_examples_are_nearest_b
 def test_the_aperture_with_the_most_activations_is_kept():
     assert grasp.choose_aperture({0.0: 0.0, 50.0: 0.2, 100.0: 0.2}) == 100.0
     assert grasp.choose_aperture({0.0: 0.0, 50.0: 0.3, 100.0: 0.2}) == 50.0
+
+
+def test_nodes_without_a_stored_hand_percept_are_left_out(small_graph):
+    graph, _, _ = small_graph
+    unseen = np.flatnonzero(~np.isfinite(graph.hand_depth_range).all(axis=1))
+    seen = np.flatnonzero(np.isfinite(graph.hand_depth_range).all(axis=1))
+    assert len(unseen) and len(seen)
+    nodes = [int(seen[0]), int(unseen[0]), int(seen[1])]
+    known = grasp.stored_hand_seen(graph, nodes)
+    assert known.tolist() == [True, False, True]
+    # the unseen node cannot meet the object; without the rule a real grasp would pass for a weak one
+    assert grasp.classify_outcome(True, True, [True, False, True]) == "weak_grasp"
+    assert grasp.classify_outcome(True, True, [True, False, True], known) == "grasp"
