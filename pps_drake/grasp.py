@@ -27,13 +27,12 @@ def reflex_activated(measured: np.ndarray, commanded: np.ndarray, drop_percent: 
     """Section 5.1.1: "a rapid decrease of openness to a new fixed point", sensed by proprioception.
 
     `measured` and `commanded` are the apertures (%) at the agent's successive percepts, each taken with
-    the arm at rest. Activated when the hand, unbidden, ends up more than `drop_percent` below the command
-    and stays there to the end of the trial (it never reopens by itself).
+    the arm at rest. Activated when the hand, unbidden, has settled more than `drop_percent` below the
+    command by the end of the trial: the new fixed point. On the way there the aperture may wander (a
+    block held at a slant pushes the fingers apart a little); a dip that reopens is no activation.
     """
-    below = np.asarray(measured, float) < np.asarray(commanded, float) - drop_percent
-    if not below.any():
-        return False
-    return bool(below[int(np.argmax(below)):].all())
+    measured, commanded = np.asarray(measured, float), np.asarray(commanded, float)
+    return bool(len(measured)) and bool(measured[-1] < commanded[-1] - drop_percent)
 
 
 def return_intersections(graph: PPSGraph, nodes: list[int], target_masks: np.ndarray,

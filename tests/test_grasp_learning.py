@@ -11,6 +11,7 @@ def test_the_reflex_is_sensed_as_an_unbidden_drop_of_aperture_that_stays():
     assert grasp.reflex_activated([100, 100, 0, 0, 0, 0], commanded, 20.0)  # closed on nothing
     assert not grasp.reflex_activated([100, 99, 97, 100, 100, 100], commanded, 20.0)  # a finger nudged
     assert not grasp.reflex_activated([100, 100, 50, 100, 100, 100], commanded, 20.0)  # reopened: no fixed point
+    assert grasp.reflex_activated([100, 100, 77, 77, 87, 70, 64], np.full(7, 100.0), 20.0)  # held at a slant
     # a narrow command is not a drop: only the unbidden part counts
     assert not grasp.reflex_activated([25, 25, 25], np.full(3, 25.0), 20.0)
     assert grasp.reflex_activated([25, 25, 0], np.full(3, 25.0), 20.0)
