@@ -9,6 +9,7 @@ run resumes with the trial it was in.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from pathlib import Path
@@ -42,6 +43,13 @@ def replay_plan(record: dict) -> Plan:
         extra, replace_last = ([] if q_final is None else [q_final]), q_final is not None and len(path) > 1
     return Plan(path=path, n_f=int(record["n_f"]), extra=extra, replace_last=replace_last, q_f_star=q_final,
                 info=dict(record.get("info", {})))
+
+
+def job_digest(policy: tuple, aperture: float) -> str:
+    """A short fingerprint of what a trial was asked to do (its plan or policy, and aperture)."""
+    text = json.dumps([policy, aperture], sort_keys=True,
+                      default=lambda v: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else np.asarray(v).tolist())
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def score(record: dict, boundary: float, drop_percent: float, color: str, graph: PPSGraph | None = None) -> dict:
@@ -121,11 +129,17 @@ class GraspExperiments:
         """Run (or recall from the checkpoint) trials (key, placement i, policy, aperture); records by key.
 
         The placements are the reach experiments' (the same rng keys), checked against their records."""
-        todo = [TrialJob(key, (self.config.seed, 1, i), (self.color,), True, policy, aperture, meta={"i": i})
-                for key, i, policy, aperture in trials if key not in self.records]
-        for key, *_ in trials:  # scored again from what was recorded: scoring is not simulation
-            if key in self.records:
-                self.records[key]["grasp"] = self._score(self.records[key])
+        todo = []
+        for key, i, policy, aperture in trials:
+            digest = job_digest(policy, aperture)
+            saved = self.records.get(key)
+            # A saved trial is reused only if it was run for the same plan or policy (records from before
+            # digests were kept are taken as they are).
+            if saved is not None and saved.setdefault("job", digest) == digest:
+                saved["grasp"] = self._score(saved)  # scored again from what was recorded
+                continue
+            todo.append(TrialJob(key, (self.config.seed, 1, i), (self.color,), True, policy, aperture,
+                                 meta={"i": i, "digest": digest}))
         done_count = [len(trials) - len(todo)]
 
         def done(job: TrialJob, record: dict) -> None:
@@ -134,7 +148,7 @@ class GraspExperiments:
             if not np.allclose(record["placement"][self.color], recorded, atol=1e-9):
                 raise PpsError(f"placement {i} differs from the reach results' (another seed or world config?)")
             record.pop("object_masks", None)
-            record.update(key=job.key, placement_index=i, target=self.color)
+            record.update(key=job.key, placement_index=i, target=self.color, job=job.meta["digest"])
             record["grasp"] = self._score(record)
             self.records[job.key] = record
             write_json(self.checkpoint, {"schema": CHECKPOINT_SCHEMA, "fingerprint": self.fingerprint,

@@ -140,3 +140,21 @@ def test_reach_results_from_other_placements_are_refused(setup, tmp_path, monkey
         GraspExperiments(config, graph, moved, tmp_path).run()
     with pytest.raises(Exception, match="lack exp7"):
         GraspExperiments(config, graph, {k: v for k, v in reach_results.items() if k != "exp7"}, tmp_path)
+
+
+def test_a_saved_trial_asked_to_do_something_else_runs_again(setup, tmp_path, monkeypatch):
+    graph, config, reach_results = setup
+    calls = []
+    monkeypatch.setattr(ReachWorld, "trial", stand_in(calls, graph))
+    GraspExperiments(config, graph, reach_results, tmp_path).run()
+    first = len(calls)
+    GraspExperiments(config, graph, reach_results, tmp_path).run()
+    assert len(calls) == first  # everything recalled
+    changed = json.loads(json.dumps(reach_results))
+    changed["exp7"]["trials"][0]["q_f_star"] = (np.array(changed["exp7"]["trials"][0]["q_f_star"]) + 0.02).tolist()
+    with pytest.raises(Exception, match="belongs to another run"):  # other reach results: another run
+        GraspExperiments(config, graph, changed, tmp_path)
+    experiments = GraspExperiments(config, graph, reach_results, tmp_path)
+    experiments.records["exp8_exp7/1"]["job"] = "something else"
+    experiments.run()
+    assert len(calls) == first + 1  # just that trial again
