@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Callable
 
 from pps_drake.config import RunConfig, config_fingerprint, dump_config, load_run_config
-from pps_drake.errors import ConfigError, PpsError
+from pps_drake.errors import ConfigError
 from pps_drake.fileio import write_atomic, write_json
 
 STAGES = ("babble", "reach", "grasp", "analysis")
