@@ -5,12 +5,12 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
-from pps_drake import reach
 from pps_drake.config import RunConfig, dump_config
 from pps_drake.fileio import write_atomic, write_json
 from pps_drake.graph import PPSGraph
 from pps_drake.ground_truth import GroundTruth
 from pps_drake.probe import SmallMoveProber
+from pps_drake.trials import agent_depth_scale
 
 from analysis.checks import edge_safety, perception_check
 from analysis.jacobians import jacobian_study
@@ -26,7 +26,7 @@ def analyze(graph_path, out_dir, perception_nodes: int = 200, probe_nodes: int =
     graph = PPSGraph.load(graph_path)
     config = run_config_of(graph)
     truth = GroundTruth(config.world)
-    scale = reach.depth_scale(graph, truth.fx, config.reach.depth_scale_px_per_m)
+    scale = agent_depth_scale(config, graph)  # the agent's own units, as its estimators used them
     prober = SmallMoveProber(config, graph.self_model, scale) if probe_nodes else None
     jacobian, arrays = jacobian_study(graph, truth, scale, seed=config.seed, probe=prober, probe_nodes=probe_nodes)
     edges, safe = edge_safety(graph, truth)

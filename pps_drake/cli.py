@@ -194,6 +194,11 @@ _workers = _int_at_least(0, "workers must be 0 (one per core) or more")
 _seed = _int_at_least(0, "seed must be a non-negative integer")
 
 
+def _add_workers(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--workers", type=_workers, default=0,
+                        help="processes for the trials (default 0: one per core); the results do not depend on it")
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pps-drake", description="Learning and acting in peripersonal space "
                                      "(Juett and Kuipers), reimplemented on Drake and checked against its ground truth.")
@@ -227,8 +232,7 @@ def make_parser() -> argparse.ArgumentParser:
     reach.add_argument("--trials", type=_count, default=None, help="placements per evaluation (default 40)")
     reach.add_argument("--out", required=True, help="output folder")
     reach.add_argument("--config", default=None, help="a RunConfig YAML file (defaults otherwise)")
-    reach.add_argument("--workers", type=_workers, default=0,
-                        help="processes for the trials (default 0: one per core); the results do not depend on it")
+    _add_workers(reach)
     reach.set_defaults(run=_reach)
 
     grasp = sub.add_parser("grasp", help="Experiments 8-12: learn a reliable grasp with the Palmar reflex",
@@ -241,8 +245,7 @@ def make_parser() -> argparse.ArgumentParser:
     grasp.add_argument("--out", required=True, help="output folder")
     grasp.add_argument("--config", default=None,
                        help="a RunConfig YAML file (default: the reach folder's config.yaml, so that seed and world match)")
-    grasp.add_argument("--workers", type=_workers, default=0,
-                        help="processes for the trials (default 0: one per core); the results do not depend on it")
+    _add_workers(grasp)
     grasp.set_defaults(run=_grasp)
 
     analyze = sub.add_parser("analyze", help="check what the agent learned against Drake's ground truth",
@@ -271,8 +274,7 @@ def make_parser() -> argparse.ArgumentParser:
                                                           "(copy one from pps_drake/profiles/)")
     reproduce.add_argument("--seed", type=_seed, default=None, help="seed (default: the profile's, 0)")
     reproduce.add_argument("--until", choices=STAGES, default="analysis", help="stop after this stage")
-    reproduce.add_argument("--workers", type=_workers, default=0,
-                        help="processes for the trials (default 0: one per core); the results do not depend on it")
+    _add_workers(reproduce)
     reproduce.set_defaults(run=_reproduce)
 
     sweep = sub.add_parser("sweep", help="reproduce for several seeds in parallel; mean and 95 %% CI of every figure",

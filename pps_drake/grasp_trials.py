@@ -375,29 +375,14 @@ class Exp11Planner:
 # ---- outputs ------------------------------------------------------------------------------------------------
 def grasp_markdown(results: dict) -> str:
     """The grasp results beside the paper's (values typed in from the paper, see pps_drake/paper.py)."""
-    from pps_drake.paper import EXPERIMENT_9, EXPERIMENT_10, GRASP_OUTCOMES, GRASP_SETS
+    from pps_drake.report import disagreements, exp9_table, exp10_finding, grasp_outcome_table
+    c = results["exp10"]["criterion"]
     lines = ["# Grasp: Experiments 8-12, ours beside the paper's (Juett and Kuipers 2019, section 5)", "",
              "Outcome fractions as the agent classified them, ours (paper). Ground truth: the block held by both "
-             "finger pads at every node of the way home.", "",
-             "| trial set | grasp | weak grasp | Palmar bump | bump | miss | ground-truth grasp | agent = truth "
-             "(all outcomes / grasp or not) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for name in RESULT_SETS:
-        r, p = results[name], GRASP_OUTCOMES[name]
-        cells = [f"{r['outcomes'][k]:.1%} ({v:.1%})" for k, v in zip(grasp.OUTCOMES, p)]
-        lines.append(f"| {GRASP_SETS[name]} | " + " | ".join(cells)
-                     + f" | {r['ground_truth_grasp_rate']:.1%} | {r['agreement']:.0%} / {r['grasp_agreement']:.0%} |")
-    lines += ["", "Experiment 9: Exp 7's trajectories at each aperture.", "",
-              "| aperture | reach (observed) | reach (ground truth) | reflex activations | grasps |",
-              "| --- | --- | --- | --- | --- |"]
-    for a, r in results["exp9"]["apertures"].items():
-        lines.append(f"| {a} % | {r['reach_rate']:.1%} | {r['ground_truth_reach_rate']:.1%} "
-                     f"| {r['activation_rate']:.1%} | {r['outcomes']['grasp']:.1%} |")
-    c = results["exp10"]["criterion"]
-    lines += ["", f"Chosen aperture: {results['exp9']['chosen_aperture']:g} % (paper: 100 %; {EXPERIMENT_9}).", "",
-              f"Experiment 10 ({results['exp10']['trajectories']} trajectories, {results['exp10']['activations']} "
-              f"activations): activations are likeliest at C = {c['motion_cosine']:g} among the hand and motion "
-              f"vectors and at |C| = {c['axis_abs_cosine']:g} with the target's axis (paper: {EXPERIMENT_10}). "
-              f"Exp 11 plans as the paper's agent did: n_f minimising |C(g_f, o)|, the pre-shape of eq. 15.", "",
+             "finger pads at every node of the way home.", ""]
+    lines += grasp_outcome_table({name: results[name] for name in RESULT_SETS})
+    lines += ["Experiment 9: Exp 7's trajectories at each aperture.", ""] + exp9_table(results["exp9"])
+    lines += [f"Experiment 10. {exp10_finding(results['exp10'])}", "",
               "| pooled | -1 | -0.5 | 0 | 0.5 | 1 |", "| --- | --- | --- | --- | --- | --- |",
               "| hand and motion pairs | " + " | ".join(f"{a}/{n}" for a, n in c["pooled_motion"].values()) + " |",
               "| pairs with the axis, by abs(C) | | | " + " | ".join(f"{a}/{n}" for a, n in c["pooled_axis"].values())
@@ -407,10 +392,10 @@ def grasp_markdown(results: dict) -> str:
               "activations; paper: 21 px on its robot).", "",
               f"Experiment 12: {len(results['exp12']['examples'])} example grasps; rounds: "
               + ", ".join(f"{r['retried']} retried, {r['grasps']} grasps" for r in results["exp12"]["rounds"]) + ".", ""]
-    disagreements = list({d["trial"]: d for name in RESULT_SETS for d in results[name]["disagreements"]}.values())
-    if disagreements:
+    differ = disagreements({name: results[name] for name in RESULT_SETS})
+    if differ:
         lines += ["Where the agent's classification and the ground truth differ:", ""]
-        lines += [f"- {d['trial']}: agent {d['agent']}, truth {d['truth']}" for d in disagreements]
+        lines += [f"- {d['trial']}: agent {d['agent']}, truth {d['truth']}" for d in differ]
     else:
         lines.append("The agent's classification agrees with the ground truth on every trial.")
     return "\n".join(lines) + "\n"

@@ -38,7 +38,7 @@ GRASP_OUTCOMES = {  # grasp, weak_grasp, palmar_bump, bump, miss
 }
 GRASP_SETS = {"exp8_exp3": "Exp 8 (Exp 3's random nodes)", "exp8_exp5": "Exp 8 (Exp 5's random candidates)",
               "exp8_exp6": "Exp 8 (Exp 6's closest candidates)", "exp8_exp7": "Exp 8 (Exp 7's adjusted reaches)",
-              "exp11": "Exp 11 (aligned n_f, pre-shape by eq. 15)", "exp12": "Exp 12 (w2 copied from the nearest grasp)"}
+              "exp11": "Exp 11 (n_f across the axis, pre-shape by eq. 15)", "exp12": "Exp 12 (w2 copied from the nearest grasp)"}
 EXPERIMENT_9 = "reach reliability independent of aperture; activations rise with aperture; none when the block cannot fit"
 EXPERIMENT_10 = "activations highest with gripper and motion vectors parallel (C ~ 1), all perpendicular to the axis (C ~ 0)"
 PRESHAPE_OFFSET_PX = 21.0  # the paper's mean final-motion length (its own robot and camera)

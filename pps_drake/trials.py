@@ -60,6 +60,11 @@ class Plan:
         return configurations, nodes
 
 
+def agent_depth_scale(config: RunConfig, graph: PPSGraph) -> float:
+    """The agent's pixels per metre of depth (reach.depth_scale) for this camera and graph."""
+    return reach.depth_scale(graph, camera_intrinsics(config.world.camera)[0], config.reach.depth_scale_px_per_m)
+
+
 def plan_of(graph: PPSGraph, choice) -> Plan:
     """A `Plan` from a policy's choice: a Plan, or (n_f, q_f* or None, info) for a reach to n_f."""
     if isinstance(choice, Plan):
@@ -89,8 +94,7 @@ class ReachWorld:
         self.graph = graph
         self.perception = config.perception
         self.settings = config.reach
-        self.scale = reach.depth_scale(graph, camera_intrinsics(self.config.camera)[0],
-                                         config.reach.depth_scale_px_per_m)
+        self.scale = agent_depth_scale(config, graph)
 
     def place_blocks(self, rng: np.random.Generator, colors: list[str] | None = None) -> dict:
         return sample_unoccluded_placements(self.world, self.truth, rng, colors)
@@ -234,8 +238,7 @@ class JacobianSource:
 
     def __init__(self, config: RunConfig, graph: PPSGraph):
         self.config, self.graph = config, graph
-        self.scale = reach.depth_scale(graph, camera_intrinsics(config.world.camera)[0],
-                                         config.reach.depth_scale_px_per_m)
+        self.scale = agent_depth_scale(config, graph)
         self._prober = None
         self.lower, self.upper = np.array(graph.meta["joint_lower"]), np.array(graph.meta["joint_upper"])
 
@@ -343,7 +346,7 @@ class ReachExperiments:
             future.cancel()
         # The learned boundary only where the clusters stand apart; else the agent's innate apparent-change level.
         boundary = clusters["boundary"] if clusters["separated"] else s.apparent_change_iou
-        scale = JacobianSource(self.config, graph).scale
+        scale = agent_depth_scale(self.config, graph)
         observations = exp2_observations(graph, records, boundary, scale)
         tables = reach.intersection_tables(observations)
         prop = reach.choose_property(tables)
@@ -388,34 +391,17 @@ class ReachExperiments:
 
 def reach_markdown(results: dict) -> str:
     """The reach results beside the paper's (values typed in from the paper, see pps_drake/paper.py)."""
-    from pps_drake.paper import EXPERIMENT_2, EXPERIMENT_4, REACH_POLICIES, REACH_RELIABILITY
-    e2 = results["exp2"]
-    lines = ["# Reach: Experiments 2-7, ours beside the paper's (Juett and Kuipers 2019, section 4)", "",
-             "| Experiment 2 | ours | paper |", "| --- | --- | --- |",
-             f"| trajectories | {e2['trajectories']} | {EXPERIMENT_2['trajectories']} |",
-             f"| IOU values | {len(e2['iou_values'])} | {EXPERIMENT_2['iou_values']} |",
-             f"| no change (typical cluster) | {e2['cluster_sizes']['no_change']} | {EXPERIMENT_2['no_change']} |",
-             f"| bump (unusual cluster) | {e2['cluster_sizes']['bump']} | {EXPERIMENT_2['bump']} |",
-             f"| learned IOU boundary | {e2['learned_boundary']:.3f} | (not reported) |", "",
-             "Experiment 4: P(bump | intersections) as bumps/trials, ours (paper).", ""]
-    for kind in ("palm", "hand", "edge"):
-        t, p = results["exp4"]["tables"][kind], EXPERIMENT_4[kind]
-        lines += [f"| {kind} | depth meets | depth apart |", "| --- | --- | --- |",
-                  f"| mask meets | {t['mask_and_depth'][0]}/{t['mask_and_depth'][1]} ({p['mask_and_depth'][0]}/{p['mask_and_depth'][1]}) "
-                  f"| {t['mask_only'][0]}/{t['mask_only'][1]} ({p['mask_only'][0]}/{p['mask_only'][1]}) |",
-                  f"| mask apart | {t['depth_only'][0]}/{t['depth_only'][1]} ({p['depth_only'][0]}/{p['depth_only'][1]}) "
-                  f"| {t['neither'][0]}/{t['neither'][1]} ({p['neither'][0]}/{p['neither'][1]}) |", ""]
-    chosen = results["exp4"]["chosen"]
+    from pps_drake.report import exp2_table, exp4_tables, reliability_table
+    e2, chosen = results["exp2"], results["exp4"]["chosen"]
+    lines = ["# Reach: Experiments 2-7, ours beside the paper's (Juett and Kuipers 2019, section 4)", ""]
+    lines += exp2_table(e2["trajectories"], len(e2["iou_values"]), e2["cluster_sizes"], e2["learned_boundary"])
+    lines += ["Experiment 4: P(bump | intersections) as bumps/trials, ours (paper).", ""]
+    lines += exp4_tables(results["exp4"]["tables"])
     lines += [f"Chosen property: {chosen['mask']}, {chosen['cell']} (paper: palm, mask_and_depth). "
               f"Chosen distance (Fig. 5): {results['fig5']['chosen_feature']} (paper: f_c). "
-              f"Depth scale: {results['depth_scale_px_per_m']:.1f} px per metre.", "",
-              "| reach policy | l (bump seen at n_f) | m (seen anywhere) | r (real, ground truth) | paper (l) |",
-              "| --- | --- | --- | --- | --- |"]
-    for name in ("exp3", "exp5", "exp6", "exp7"):
-        r = results[name]["reliability"]
-        lines.append(f"| Exp {name[3:]}: {REACH_POLICIES[name]} | {r['l']:.1%} | {r['m']:.1%} | {r['r']:.1%} "
-                     f"| {REACH_RELIABILITY[name]:.1%} |")
-    return "\n".join(lines) + "\n"
+              f"Depth scale: {results['depth_scale_px_per_m']:.1f} px per metre.", ""]
+    lines += reliability_table({name: results[name]["reliability"] for name in ("exp3", "exp5", "exp6", "exp7")})
+    return "\n".join(lines)
 
 
 def write_reach_outputs(results: dict, out_dir: str | Path, config: RunConfig) -> None:
