@@ -144,7 +144,7 @@ class ReachWorld:
                 if any(iou(a, b) < self.settings.apparent_change_iou for a, b in zip(initial, current)):
                     stop, triggered = k, k
                     break
-            back = [(q, n) for q, n in zip(waypoints[:max(stop - 1, 0)], nodes[:max(stop - 1, 0)])][::-1]
+            back = list(zip(waypoints, nodes))[:max(stop - 1, 0)][::-1]  # the way it came
             back.append((home_q, graph.home))
             way_home = []
             for q, n in back:
