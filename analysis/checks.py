@@ -1,14 +1,13 @@
 """Other learned things against ground truth: the graph's edges and the agent's palm percepts."""
 import numpy as np
 
+from pps_drake.agent.graph import PPSGraph
+from pps_drake.agent.perception import iou
+from pps_drake.analysis.jacobians import percentiles
 from pps_drake.config import WorldConfig
-from pps_drake.graph import PPSGraph
-from pps_drake.models import HAND_BODIES
-from pps_drake.perception import iou
-from pps_drake.placement import visual_label, visual_labels
-from pps_drake.world import build_world
-
-from analysis.jacobians import percentiles
+from pps_drake.sim.labels import visual_label, visual_labels
+from pps_drake.sim.models import HAND_BODIES
+from pps_drake.sim.world import build_world
 
 
 def edge_safety(graph: PPSGraph, truth) -> dict:

@@ -8,8 +8,8 @@ Everything is in the agent's units: c = (u, v, s * depth), rows of J-hat per joi
 """
 import numpy as np
 
-from pps_drake.graph import PPSGraph
-from pps_drake.jacobian import fit_local_jacobian, scaled_centers
+from pps_drake.agent.graph import PPSGraph
+from pps_drake.agent.jacobian import neighbour_fit, scaled_centers
 
 
 def true_jacobians(graph: PPSGraph, truth, scale: float) -> np.ndarray:
@@ -22,19 +22,14 @@ def true_centers(graph: PPSGraph, truth, scale: float) -> np.ndarray:
 
 
 def neighbour_fits(graph: PPSGraph, centers: np.ndarray, min_neighbours: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """(N, 7, 3) least-squares fits from each node's graph neighbours (NaN where fewer than min_neighbours
-    usable neighbours), and (N,) the number of neighbours used."""
-    n = graph.n_nodes
-    fits = np.full((n, 7, 3), np.nan)
-    used = np.zeros(n, int)
-    seen = np.isfinite(centers).all(axis=1)
-    adjacency = graph.adjacency()
-    for i in np.flatnonzero(seen):
-        neighbours = adjacency.indices[adjacency.indptr[i]:adjacency.indptr[i + 1]]
-        neighbours = neighbours[seen[neighbours]]
-        used[i] = len(neighbours)
-        if len(neighbours) >= min_neighbours:
-            fits[i] = fit_local_jacobian(graph.q[neighbours] - graph.q[i], centers[neighbours] - centers[i])
+    """(N, 7, 3) eq. 12 fits from each node's graph neighbours, as the agent makes them (NaN where fewer than
+    min_neighbours usable neighbours), and (N,) the number of neighbours used."""
+    fits = np.full((graph.n_nodes, 7, 3), np.nan)
+    used = np.zeros(graph.n_nodes, int)
+    for i in np.flatnonzero(np.isfinite(centers).all(axis=1)):
+        fit, used[i] = neighbour_fit(graph, i, centers, min_neighbours)
+        if fit is not None:
+            fits[i] = fit
     return fits, used
 
 
@@ -170,7 +165,7 @@ def end_to_end_steps(graph: PPSGraph, paper: np.ndarray, probe, scale: float, ta
     image (the agent's own choice, as in Exp. 6), and the rendered palm's distance to the target (pixels;
     d in pixel-equivalent units) is compared before and after, with the paper's and the small-move J-hat.
     """
-    from pps_drake.jacobian import jacobian_step
+    from pps_drake.agent.jacobian import jacobian_step
     centers = scaled_centers(graph.palm_center, scale)
     seen = np.flatnonzero(np.isfinite(centers).all(axis=1) & np.isfinite(paper).all(axis=(1, 2)))
     rng = np.random.default_rng(seed)

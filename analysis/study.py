@@ -3,23 +3,21 @@ import io
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
 
-from pps_drake.config import RunConfig, dump_config
+from pps_drake.agent.graph import PPSGraph
+from pps_drake.analysis.checks import edge_safety, perception_check
+from pps_drake.analysis.jacobians import jacobian_study
+from pps_drake.config import RunConfig, dump_config, load_run_config_text
+from pps_drake.experiments.trial_world import agent_depth_scale
 from pps_drake.fileio import write_atomic, write_json
-from pps_drake.graph import PPSGraph
-from pps_drake.ground_truth import GroundTruth
-from pps_drake.probe import SmallMoveProber
-from pps_drake.trials import agent_depth_scale
-
-from analysis.checks import edge_safety, perception_check
-from analysis.jacobians import jacobian_study
+from pps_drake.sim.ground_truth import GroundTruth
+from pps_drake.sim.probe import SmallMoveProber
 
 
 def run_config_of(graph: PPSGraph) -> RunConfig:
     """The RunConfig the graph was babbled with (from its metadata), or the defaults."""
     text = graph.meta.get("config")
-    return yaml_load_typed(schema=RunConfig, data=text) if text else RunConfig()
+    return load_run_config_text(text) if text else RunConfig()
 
 
 def analyze(graph_path, out_dir, perception_nodes: int = 200, probe_nodes: int = 150) -> dict:
@@ -47,10 +45,11 @@ def analyze(graph_path, out_dir, perception_nodes: int = 200, probe_nodes: int =
 
 def figures(arrays: dict, jacobian: dict, out: Path) -> None:
     """Error histograms of the estimators, the error against graph size, and against neighbour distance."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4), dpi=110)
+    from matplotlib.figure import Figure
+
+    from pps_drake.report.figures import save
+    fig = Figure(figsize=(14, 4), dpi=110)
+    axes = fig.subplots(1, 3)
     bins = np.linspace(0, 1.5, 31)
     for name, key in (("paper's estimator", "paper_rel_frobenius_error"), ("oracle (true centres)", "oracle_rel_frobenius_error")):
         v = arrays[key]
@@ -76,9 +75,7 @@ def figures(arrays: dict, jacobian: dict, out: Path) -> None:
     axes[2].set_ylabel("paper's estimator: relative error")
     axes[2].set_ylim(0, 2)
     fig.suptitle("Learned local Jacobians against Drake's true image Jacobian (ground truth)")
-    fig.tight_layout()
-    fig.savefig(out / "jacobian_errors.png")
-    plt.close(fig)
+    save(fig, out / "jacobian_errors.png")
 
 
 def markdown(results: dict) -> str:

@@ -7,7 +7,7 @@ import sys
 import tempfile
 import time
 
-from analysis.study import analyze
+from pps_drake.analysis.study import analyze
 
 
 def main(path):

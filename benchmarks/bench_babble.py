@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from pps_drake.babble import babble
 from pps_drake.config import BabbleSettings, RunConfig
-from pps_drake.ground_truth import GroundTruth
-from pps_drake.world import build_world
+from pps_drake.experiments.babble import babble
+from pps_drake.sim.ground_truth import GroundTruth
+from pps_drake.sim.world import build_world
 
 
 def bare_cost(graph, config) -> dict:

@@ -15,10 +15,10 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.trajectories import PiecewisePolynomial
 
+from pps_drake.agent.graph import PPSGraph
 from pps_drake.config import RunConfig
-from pps_drake.graph import PPSGraph
-from pps_drake.trials import ReachWorld
-from pps_drake.world import build_world
+from pps_drake.experiments.trial_world import TrialWorld
+from pps_drake.sim.world import build_world
 
 
 def bare_seconds(config, poses, times, commands) -> float:
@@ -40,14 +40,14 @@ def main():
     args = parser.parse_args()
     config = RunConfig(seed=args.seed)
     graph = PPSGraph.load(args.graph)
-    runner = ReachWorld(config, graph, ["red"], log_commands=True)
+    runner = TrialWorld(config, graph, ["red"], log_commands=True)
     rows = []
     for i in range(args.trials):
         rng = np.random.default_rng([args.seed, 99, i])
         poses = runner.place_blocks(rng)
         n_f = int(rng.integers(graph.n_nodes))
         start = time.perf_counter()
-        record = runner.trial(poses, lambda objects: (n_f, None, {}))
+        record = runner.trial(poses, lambda objects, n_f=n_f: (n_f, None, {})).to_dict()
         agent_wall = time.perf_counter() - start
         times, commands = runner.world.command_log(runner.context)
         keep = np.concatenate([[True], np.diff(times) > 0])

@@ -17,9 +17,10 @@ from pydrake.solvers import Solve
 from pydrake.systems.analysis import Simulator
 
 from pps_drake.config import SceneSettings, WorldConfig
-from pps_drake.ground_truth import GroundTruth
-from pps_drake.models import block_pose_on_table
-from pps_drake.world import build_world, follow_path
+from pps_drake.sim.ground_truth import GroundTruth
+from pps_drake.sim.models import block_pose_on_table
+from pps_drake.sim.scene_ik import palm_inverse_kinematics
+from pps_drake.sim.world import build_world, follow_path
 
 
 def render_ms(frames: int) -> float:
@@ -93,7 +94,7 @@ def sweep_real_time_factor(sim_seconds: float) -> float:
     poses = {c: block_pose_on_table(config.scene, 0.72, y) for c, y in zip(("red", "green", "blue"), ys)}
     path, q = [], np.array(config.home_q)
     for y in np.linspace(0.35, -0.15, 9):
-        q = truth.inverse_kinematics([0.72, y, top + 0.055], q, finger_axis=[0, 1, 0])
+        q = palm_inverse_kinematics(truth, [0.72, y, top + 0.055], q, finger_axis=[0, 1, 0])
         if q is None:
             raise RuntimeError(f"no sweep configuration found at y = {y:.2f}")
         path.append(np.concatenate([q, [100.0]]))

@@ -1,22 +1,54 @@
-"""The `pps-drake` command line. Errors are one line on stderr and a non-zero exit, never a traceback
-(set PPS_DRAKE_DEBUG=1 to see one)."""
+"""The `pps-drake` command line.
+
+Results go to stdout (a table, or JSON with `--json`); progress, "wrote ..." lines and diagnostics go to
+stderr (`-q` keeps only warnings, `-v` adds Drake's own). Errors are one line on stderr and a non-zero
+exit (2 for bad input), never a traceback (set PPS_DRAKE_DEBUG=1 to see one).
+"""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
-import logging
 import os
 import sys
-import time
 from pathlib import Path
+
+from pps_drake import __version__
+from pps_drake.logs import Progress, log, setup_logging
+
+
+def _print_result(args, table: str, data) -> None:
+    """The command's result on stdout: the table, or with --json the data."""
+    print(json.dumps(data, indent=2, default=str) if args.json else table)
+
+
+def _wrote(*paths) -> None:
+    log.info("wrote " + ", ".join(str(p) for p in paths))
+
+
+def _meshcat(args):
+    """A live Meshcat if --meshcat was given (its URL on stderr), else None."""
+    if not getattr(args, "meshcat", False):
+        return None
+    from pydrake.geometry import Meshcat
+    meshcat = Meshcat()
+    print(f"Meshcat is live at {meshcat.web_url()}", file=sys.stderr, flush=True)
+    return meshcat
+
+
+def _hold_meshcat(meshcat) -> None:
+    """Keep a live viewer open until the user is done with it (only when someone can answer)."""
+    if meshcat is not None and sys.stdin.isatty():
+        input("the run is over; press Enter to close Meshcat ")
 
 
 def _scene(args) -> int:
     from pps_drake.config import load_world_config
-    from pps_drake.snapshot import write_scene
+    from pps_drake.scene import write_scene
     scene = write_scene(args.out, load_world_config(args.config), seed=args.seed)
-    print(f"wrote {args.out}/rgb.png, depth.png, label.png, scene.json, config.yaml")
-    print(json.dumps({k: scene[k] for k in ("home_q", "palm_uv_depth")}))
+    _wrote(*(Path(args.out) / n for n in ("rgb.png", "depth.png", "label.png", "scene.json", "config.yaml")))
+    facts = {k: scene[k] for k in ("home_q", "palm_uv_depth")}
+    _print_result(args, json.dumps(facts), scene)
     return 0
 
 
@@ -27,7 +59,7 @@ def _graph_paths(out: Path) -> dict:
 
 def side_by_side(summary: dict) -> str:
     """Our Experiment 1 counts beside the paper's."""
-    from pps_drake.paper import EXPERIMENT_1
+    from pps_drake.report.paper import EXPERIMENT_1
     rows = ["nodes", "chain_edges", "chain_edges_shorter_than_mean", "heuristic_edges_added", "total_edges",
             "complete_graph_fraction", "mean_chain_edge_length"]
     lines = [f"{'Experiment 1':34s} {'ours':>12s} {'paper':>12s}"]
@@ -39,36 +71,12 @@ def side_by_side(summary: dict) -> str:
     return "\n".join(lines)
 
 
-class _Progress:
-    """A one-line progress bar on stderr."""
-
-    def __init__(self, label: str):
-        self.label, self.start = label, time.perf_counter()
-
-    def __call__(self, done: int, total: int) -> None:
-        width = 30
-        filled = int(width * done / max(total, 1))
-        elapsed = time.perf_counter() - self.start
-        print(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}, {elapsed:.0f} s",
-              end="" if done < total else "\n", file=sys.stderr, flush=True)
-
-
-def _named_progress():
-    """A progress callback (name, done, total) that keeps one bar per name."""
-    bars = {}
-
-    def progress(name: str, done: int, total: int) -> None:
-        bars.setdefault(name, _Progress(name))(done, total)
-    return progress
-
-
 def _babble(args) -> int:
-    import dataclasses
-    from pps_drake.babble import babble
     from pps_drake.config import dump_config, load_run_config
+    from pps_drake.experiments.babble import babble
     from pps_drake.fileio import write_atomic, write_json
-    from pps_drake.figures import figure_3a, figure_3b
-    from pps_drake.ground_truth import GroundTruth
+    from pps_drake.report.figures import figure_3a, figure_3b
+    from pps_drake.sim.ground_truth import GroundTruth
     config = load_run_config(args.config)
     overrides = {k: v for k, v in (("nodes", args.nodes),) if v is not None}
     config = dataclasses.replace(config, seed=config.seed if args.seed is None else args.seed,
@@ -76,38 +84,56 @@ def _babble(args) -> int:
     out = Path(args.out)
     paths = _graph_paths(out)
     write_atomic(paths["config"], dump_config(config))
-    graph = babble(config, out, progress_callback=_Progress("babbling"))
+    progress = args.progress
+    graph = babble(config, out, progress_callback=lambda done, total: progress("babbling", done, total))
     summary = graph.summary()
     write_json(paths["summary"], summary)
+    written = [out, paths["summary"], paths["config"]]
     if not args.no_figures:
         figure_3a(graph, paths["fig3a"])
         figure_3b(graph, GroundTruth(config.world), paths["fig3b"])
-    print(side_by_side(summary))
-    print(f"wrote {out} and {', '.join(str(p) for k, p in paths.items() if k != 'fig3a' or not args.no_figures)}")
+        written += [paths["fig3a"], paths["fig3b"]]
+    _wrote(*written)
+    _print_result(args, side_by_side(summary), summary)
     return 0
 
 
 def _graph_info(args) -> int:
-    from pps_drake.graph import PPSGraph
-    print(side_by_side(PPSGraph.load(args.file).summary()))
+    from pps_drake.agent.graph import PPSGraph
+    summary = PPSGraph.load(args.file).summary()
+    _print_result(args, side_by_side(summary), summary)
     return 0
 
 
+def _trial_runner(config, graph, meshcat):
+    """With a live Meshcat the trials run in this process, drawn as they run; else the default runners."""
+    if meshcat is None:
+        return None
+    from pps_drake.experiments.runner import TrialRunner
+    return lambda: TrialRunner(config, graph, meshcat=meshcat)
+
+
 def _reach(args) -> int:
-    import dataclasses
+    from pps_drake.agent.graph import PPSGraph
     from pps_drake.config import load_run_config
-    from pps_drake.graph import PPSGraph
-    from pps_drake.trials import ReachExperiments, reach_markdown, write_reach_outputs
+    from pps_drake.experiments.reach_experiments import ReachExperiments
+    from pps_drake.experiments.sets import REACH_SETS
+    from pps_drake.report.stages import reach_markdown, write_reach_outputs
     config = load_run_config(args.config)
     reach_settings = config.reach if args.trials is None else dataclasses.replace(config.reach, trials=args.trials)
     config = dataclasses.replace(config, seed=config.seed if args.seed is None else args.seed,
                                  reach=reach_settings).validate()
     graph = PPSGraph.load(args.graph)
-    progress = _named_progress()
-    results = ReachExperiments(config, graph, args.out, progress, args.workers).run()
+    meshcat = _meshcat(args)
+    workers = 1 if meshcat else args.workers
+    results = ReachExperiments(config, graph, args.out, args.progress, workers,
+                               make_runner=_trial_runner(config, graph, meshcat)).run()
     write_reach_outputs(results, args.out, config)
-    print(reach_markdown(results))
-    print(f"wrote {args.out}/reach.json, reach.md, fig5.png, fig7.png, config.yaml")
+    _wrote(*(Path(args.out) / n for n in ("reach.json", "reach.md", "fig5.png", "fig7.png", "config.yaml")))
+    _print_result(args, reach_markdown(results), {k: results[k] for k in ("exp4", "fig5", "depth_scale_px_per_m")}
+                  | {"exp2": {k: v for k, v in results["exp2"].items() if k != "records"}}
+                  | {name: results[name]["reliability"] for name in REACH_SETS})
+    _hold_meshcat(meshcat)
     return 0
 
 
@@ -124,29 +150,36 @@ def load_results(folder: str | Path, name: str, command: str) -> dict:
 
 
 def _grasp(args) -> int:
+    from pps_drake.agent.graph import PPSGraph
     from pps_drake.config import load_run_config
-    from pps_drake.graph import PPSGraph
-    from pps_drake.grasp_trials import GraspExperiments, grasp_markdown, write_grasp_outputs
+    from pps_drake.experiments.grasp_experiments import GraspExperiments
+    from pps_drake.experiments.sets import GRASP_SETS
+    from pps_drake.report.stages import grasp_markdown, write_grasp_outputs
     reach_results = load_results(args.reach, "reach.json", "reach")
     config_file = args.config or Path(args.reach) / "config.yaml"
     config = load_run_config(config_file)
     graph = PPSGraph.load(args.graph)
-    progress = _named_progress()
-    results = GraspExperiments(config, graph, reach_results, args.out, progress, args.workers).run()
+    meshcat = _meshcat(args)
+    workers = 1 if meshcat else args.workers
+    results = GraspExperiments(config, graph, reach_results, args.out, args.progress, workers,
+                               make_runner=_trial_runner(config, graph, meshcat)).run()
     write_grasp_outputs(results, args.out, config)
-    print(grasp_markdown(results))
-    print(f"wrote {args.out}/grasp.json, grasp.md, fig9.png, fig11.png, fig12.png, config.yaml")
+    _wrote(*(Path(args.out) / n for n in ("grasp.json", "grasp.md", "fig9.png", "fig11.png", "fig12.png",
+                                          "config.yaml")))
+    summary = {name: {k: v for k, v in results[name].items() if k not in ("records", "examples")}
+               for name in GRASP_SETS} | {k: results[k] for k in ("exp9", "exp10", "agreement")}
+    _print_result(args, grasp_markdown(results), summary)
+    _hold_meshcat(meshcat)
     return 0
 
 
 def _reproduce(args) -> int:
     from pps_drake.pipeline import Pipeline, load_profile
     config = load_profile(args.profile, args.config, args.seed)
-    progress = _named_progress()
-    Pipeline(config, args.out, progress, log=lambda m: print(m, file=sys.stderr),
-             workers=args.workers).run(until=args.until)
-    print((Path(args.out) / "report.md").read_text())
-    print(f"wrote {args.out}/report.md, results.json, stages.json, config.yaml and each stage's folder")
+    results = Pipeline(config, args.out, args.progress, workers=args.workers).run(until=args.until)
+    out = Path(args.out)
+    _wrote(out / "report.md", out / "results.json", out / "stages.json", out / "config.yaml", "each stage's folder")
+    _print_result(args, (out / "report.md").read_text(), results)
     return 0
 
 
@@ -154,26 +187,29 @@ def _sweep(args) -> int:
     from pps_drake.pipeline import load_profile
     from pps_drake.sweep import parse_seeds, sweep, sweep_markdown
     seeds = parse_seeds(args.seeds)
-    summary = sweep(load_profile(args.profile, args.config), seeds, args.out, jobs=args.jobs,
-                    scheduler=args.scheduler, until=args.until, log=lambda m: print(m, file=sys.stderr))
-    print(sweep_markdown(summary, seeds))
-    print(f"wrote {args.out}/sweep.json, sweep.md and seed-N/ for each seed")
+    summary = sweep(load_profile(args.profile, args.config), seeds, args.out, workers=args.workers,
+                    scheduler=args.scheduler, until=args.until)
+    _wrote(Path(args.out) / "sweep.json", Path(args.out) / "sweep.md", "seed-N/ for each seed")
+    _print_result(args, sweep_markdown(summary, seeds), summary)
     return 0
 
 
 def _replay(args) -> int:
     from pps_drake.replay import replay
-    seen = replay(args.folder, args.trial, args.html, show_nodes=args.nodes)
+    meshcat = _meshcat(args)
+    seen = replay(args.folder, args.trial, args.html, show_nodes=args.nodes, meshcat=meshcat)
+    _wrote(f"{args.html} (open it in a browser; it needs no network)")
     print(json.dumps(seen))
-    print(f"wrote {args.html} (open it in a browser; it needs no network)")
+    _hold_meshcat(meshcat)
     return 0
 
 
 def _analyze(args) -> int:
-    from analysis.study import analyze, markdown
+    from pps_drake.analysis.study import analyze, markdown
     results = analyze(args.graph, args.out, perception_nodes=args.perception_nodes, probe_nodes=args.probe_nodes)
-    print(markdown(results))
-    print(f"wrote {args.out}/analysis.json, analysis_nodes.npz, analysis.md, config.yaml")
+    out = Path(args.out)
+    _wrote(*(out / n for n in ("analysis.json", "analysis_nodes.npz", "analysis.md", "config.yaml")))
+    _print_result(args, markdown(results), results)
     return 0
 
 
@@ -190,18 +226,42 @@ def _int_at_least(minimum: int, what: str):
 
 _positive = _int_at_least(2, "must be an integer of at least 2")
 _count = _int_at_least(1, "must be a positive integer")
-_workers = _int_at_least(0, "workers must be 0 (one per core) or more")
+_workers = _int_at_least(0, "workers must be 0 (one per available core) or more")
 _seed = _int_at_least(0, "seed must be a non-negative integer")
 
 
-def _add_workers(parser: argparse.ArgumentParser) -> None:
+def _add_workers(parser: argparse.ArgumentParser, what: str = "the trials") -> None:
     parser.add_argument("--workers", type=_workers, default=0,
-                        help="processes for the trials (default 0: one per core); the results do not depend on it")
+                        help=f"processes for {what} (default 0: one per available core); the results do not "
+                             "depend on it")
+
+
+def _add_json(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print the results as JSON instead of a table")
+
+
+def _add_meshcat(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--meshcat", action="store_true",
+                        help="draw the trials live in Meshcat (its URL goes to stderr); trials then run in this "
+                             "process")
+
+
+def _add_config_choice(parser: argparse.ArgumentParser) -> None:
+    from pps_drake.pipeline import PROFILES
+    choice = parser.add_mutually_exclusive_group()
+    choice.add_argument("--profile", choices=PROFILES, default=None,
+                        help="quick (the default: minutes) or paper (N = 3000, 40 placements)")
+    choice.add_argument("--config", default=None, help="a RunConfig YAML file instead of a profile "
+                                                       "(copy one from pps_drake/profiles/)")
 
 
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pps-drake", description="Learning and acting in peripersonal space "
                                      "(Juett and Kuipers), reimplemented on Drake and checked against its ground truth.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    talk = parser.add_mutually_exclusive_group()
+    talk.add_argument("-v", "--verbose", action="store_true", help="say more on stderr (Drake's own messages too)")
+    talk.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors on stderr, no progress")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     scene = sub.add_parser("scene", help="render the home pose with three blocks and write the camera and joint facts",
                            description="Render the home pose with three seeded, unoccluded blocks and write rgb.png, "
@@ -209,17 +269,19 @@ def make_parser() -> argparse.ArgumentParser:
     scene.add_argument("--out", required=True, help="output folder (created if missing)")
     scene.add_argument("--config", default=None, help="a WorldConfig YAML file (defaults otherwise)")
     scene.add_argument("--seed", type=_seed, default=0, help="seed of the block placement (default 0)")
+    _add_json(scene)
     scene.set_defaults(run=_scene)
 
     babble = sub.add_parser("babble", help="Experiment 1: build the PPS graph by motor babbling",
                             description="Build the PPS graph by motor babbling (paper section 3.2) and write it "
                                         "with a .summary.json, the .config.yaml used, and figures like Fig. 3. "
                                         "An interrupted run resumes from its checkpoint.")
-    babble.add_argument("--nodes", type=_positive, default=None, help="number of nodes N (default 3000)")
-    babble.add_argument("--seed", type=_seed, default=None, help="seed (default 0, or the config's)")
+    babble.add_argument("--nodes", type=_positive, default=None, help="number of nodes N (default: the config's)")
+    babble.add_argument("--seed", type=_seed, default=None, help="seed (default: the config's)")
     babble.add_argument("--out", required=True, help="graph file to write, e.g. runs/graph.npz")
     babble.add_argument("--config", default=None, help="a RunConfig YAML file (defaults otherwise)")
     babble.add_argument("--no-figures", action="store_true", help="skip the Fig. 3 plots")
+    _add_json(babble)
     babble.set_defaults(run=_babble)
 
     reach = sub.add_parser("reach", help="Experiments 2-7: learn a reliable reach on a saved graph",
@@ -228,11 +290,13 @@ def make_parser() -> argparse.ArgumentParser:
                                        "the four reach policies on the same seeded placements. Writes reach.json, "
                                        "reach.md, fig5.png, fig7.png and config.yaml; resumes from its checkpoint.")
     reach.add_argument("--graph", required=True, help="a graph file written by `pps-drake babble`")
-    reach.add_argument("--seed", type=_seed, default=None, help="seed of placements and choices (default 0)")
-    reach.add_argument("--trials", type=_count, default=None, help="placements per evaluation (default 40)")
+    reach.add_argument("--seed", type=_seed, default=None, help="seed of placements and choices (default: the config's)")
+    reach.add_argument("--trials", type=_count, default=None, help="placements per evaluation (default: the config's)")
     reach.add_argument("--out", required=True, help="output folder")
     reach.add_argument("--config", default=None, help="a RunConfig YAML file (defaults otherwise)")
     _add_workers(reach)
+    _add_meshcat(reach)
+    _add_json(reach)
     reach.set_defaults(run=_reach)
 
     grasp = sub.add_parser("grasp", help="Experiments 8-12: learn a reliable grasp with the Palmar reflex",
@@ -246,6 +310,8 @@ def make_parser() -> argparse.ArgumentParser:
     grasp.add_argument("--config", default=None,
                        help="a RunConfig YAML file (default: the reach folder's config.yaml, so that seed and world match)")
     _add_workers(grasp)
+    _add_meshcat(grasp)
+    _add_json(grasp)
     grasp.set_defaults(run=_grasp)
 
     analyze = sub.add_parser("analyze", help="check what the agent learned against Drake's ground truth",
@@ -259,22 +325,21 @@ def make_parser() -> argparse.ArgumentParser:
                          help="nodes whose palm percepts are re-rendered and checked (default 200)")
     analyze.add_argument("--probe-nodes", type=int, default=150,
                          help="nodes at which the small-move estimator is measured (default 150; 0: skip)")
+    _add_json(analyze)
     analyze.set_defaults(run=_analyze)
 
-    from pps_drake.pipeline import PROFILES, STAGES
+    from pps_drake.pipeline import STAGES
     reproduce = sub.add_parser("reproduce", help="the whole paper: Experiments 1-12 and the analysis, resumable",
                                description="Run Experiment 1 through 12 and the ground-truth analysis as one "
                                            "pipeline into --out. A stage whose inputs are unchanged is skipped on a "
                                            "rerun; an interrupted one resumes. Writes report.md (every table beside "
                                            "the paper's) and results.json.")
     reproduce.add_argument("--out", required=True, help="output folder")
-    reproduce.add_argument("--profile", choices=PROFILES, default=None,
-                           help="quick (default: minutes) or paper (N = 3000, 40 placements)")
-    reproduce.add_argument("--config", default=None, help="a RunConfig YAML file instead of a profile "
-                                                          "(copy one from pps_drake/profiles/)")
-    reproduce.add_argument("--seed", type=_seed, default=None, help="seed (default: the profile's, 0)")
+    _add_config_choice(reproduce)
+    reproduce.add_argument("--seed", type=_seed, default=None, help="seed (default: the profile's or config's)")
     reproduce.add_argument("--until", choices=STAGES, default="analysis", help="stop after this stage")
     _add_workers(reproduce)
+    _add_json(reproduce)
     reproduce.set_defaults(run=_reproduce)
 
     sweep = sub.add_parser("sweep", help="reproduce for several seeds in parallel; mean and 95 %% CI of every figure",
@@ -282,12 +347,12 @@ def make_parser() -> argparse.ArgumentParser:
                                        "processes or a Dask cluster, and write sweep.json and sweep.md.")
     sweep.add_argument("--seeds", required=True, help="e.g. 0-9 or 0,2,5-7")
     sweep.add_argument("--out", required=True, help="output folder")
-    sweep.add_argument("--profile", choices=PROFILES, default=None, help="quick (default) or paper")
-    sweep.add_argument("--config", default=None, help="a RunConfig YAML file instead of a profile")
-    sweep.add_argument("--jobs", type=_count, default=None, help="local worker processes (default: one per core)")
+    _add_config_choice(sweep)
+    _add_workers(sweep, "the seeds, one seed each")
     sweep.add_argument("--scheduler", default=None,
                        help="a Dask scheduler address (tcp://host:8786) instead of local workers; pip install '.[cluster]'")
     sweep.add_argument("--until", choices=STAGES, default="analysis", help="stop each seed after this stage")
+    _add_json(sweep)
     sweep.set_defaults(run=_sweep)
 
     replay = sub.add_parser("replay", help="replay a saved trial in Meshcat and save it as a standalone HTML page",
@@ -298,25 +363,27 @@ def make_parser() -> argparse.ArgumentParser:
     replay.add_argument("--trial", required=True, help="SET/INDEX, e.g. exp12/7, exp8_exp7/3, exp11/0 or exp7/2")
     replay.add_argument("--html", required=True, help="the HTML file to write")
     replay.add_argument("--nodes", action="store_true", help="draw the PPS graph's nodes (true palm points)")
+    _add_meshcat(replay)
     replay.set_defaults(run=_replay)
 
     info = sub.add_parser("graph-info", help="print the Experiment 1 summary of a saved graph",
                           description="Print a saved PPS graph's Experiment 1 counts beside the paper's.")
     info.add_argument("file", help="a graph file written by `pps-drake babble`")
+    _add_json(info)
     info.set_defaults(run=_graph_info)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = make_parser().parse_args(argv)
-    # Drake's INFO lines (e.g. about its collision checker's contexts) are not for users. pydrake sets up
-    # its logger on first import and passes this level on to Drake's own; so import it first.
-    import pydrake.common  # noqa: F401
-    logging.getLogger("drake").setLevel(logging.WARNING)
+    verbosity = -1 if args.quiet else 1 if args.verbose else 0
+    setup_logging(verbosity)
+    args.progress = Progress(enabled=verbosity >= 0)
     try:
         return args.run(args)
     except KeyboardInterrupt:
-        print("pps-drake: interrupted", file=sys.stderr)
+        args.progress.close()
+        print("\npps-drake: interrupted", file=sys.stderr)
         return 130
     except Exception as e:  # one clear line; the traceback only on request
         if os.environ.get("PPS_DRAKE_DEBUG"):
@@ -326,6 +393,8 @@ def main(argv: list[str] | None = None) -> int:
         prefix = "" if isinstance(e, PpsError) else f"{type(e).__name__}: "
         print(f"pps-drake: error: {prefix}{message}", file=sys.stderr)
         return 2 if isinstance(e, PpsError) else 1
+    finally:
+        args.progress.close()
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from pps_drake.errors import ConfigError
 
 JOINT_NAMES = ("left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2")
 FINGER_JOINT_NAMES = ("l_gripper_l_finger_joint", "l_gripper_r_finger_joint")
+N_COMMAND = len(JOINT_NAMES) + 1  # the agent's command and proprioception: 7 joint angles + aperture (percent open)
 FINGER_STROKE = 0.020833  # m, published travel of each finger (0 = closed)
 NEUTRAL_Q = (0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0)  # baxter_interface Limb.move_to_neutral
 # Home: neutral with the shoulder turned in (s0 = -0.4), so that the hand rests in view just beyond the
@@ -259,6 +260,15 @@ def _load(schema, path, defaults):
         raise ConfigError(f"config file {p} is not a valid {schema.__name__}: {str(e).splitlines()[0]}") from None
 
 
+def load_run_config_text(text: str) -> RunConfig:
+    """A RunConfig from YAML text (a graph's or a worker's copy of a run's config), checked like a file."""
+    try:
+        config = yaml_load_typed(schema=RunConfig, data=text, defaults=RunConfig())
+    except Exception as e:
+        raise ConfigError(f"a stored config is not a valid RunConfig: {str(e).splitlines()[0]}") from None
+    return config.validate()
+
+
 def load_world_config(path: str | Path | None = None, **overrides) -> WorldConfig:
     """Defaults, then the YAML file at `path` (if any), then keyword overrides of top-level fields."""
     return dataclasses.replace(_load(WorldConfig, path, WorldConfig()), **overrides).validate()
@@ -271,6 +281,17 @@ def load_run_config(path: str | Path | None = None, **overrides) -> RunConfig:
 
 def dump_config(config) -> str:
     return yaml_dump_typed(config)
+
+
+# The config sections each stage's results depend on: a change elsewhere (a later stage's settings) leaves an
+# earlier stage's checkpoint and results valid.
+STAGE_SECTIONS = {"babble": ("world", "perception", "babble"), "reach": ("world", "perception", "reach"),
+                  "grasp": ("world", "perception", "reach", "grasp"), "analysis": ("analysis",)}
+
+
+def stage_fingerprint(config: RunConfig, stage: str) -> str:
+    """The seed and the config sections that `stage` depends on (STAGE_SECTIONS), as text."""
+    return config_fingerprint(config, *STAGE_SECTIONS[stage])
 
 
 def config_fingerprint(config: RunConfig, *sections: str) -> str:

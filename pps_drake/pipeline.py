@@ -21,14 +21,16 @@ import hashlib
 import json
 import shutil
 import time
+from collections.abc import Callable
 from importlib import resources
 from importlib.metadata import version
 from pathlib import Path
-from typing import Callable
 
-from pps_drake.config import RunConfig, config_fingerprint, dump_config, load_run_config
+from pps_drake.config import RunConfig, dump_config, load_run_config, stage_fingerprint
 from pps_drake.errors import ConfigError
+from pps_drake.experiments.sets import GRASP_SETS, REACH_SETS
 from pps_drake.fileio import write_atomic, write_json
+from pps_drake.logs import log
 
 STAGES = ("babble", "reach", "grasp", "analysis")
 PROFILES = ("quick", "paper")
@@ -42,7 +44,9 @@ def profile_path(name: str) -> Path:
 
 
 def load_profile(profile: str | None = None, config_file: str | Path | None = None, seed: int | None = None) -> RunConfig:
-    """A config file if given, else the named profile (default quick); the seed overrides either's."""
+    """A config file or a named profile (default quick), not both; the seed overrides either's."""
+    if profile and config_file:
+        raise ConfigError("give --profile or --config, not both (a config file holds a whole profile)")
     config = load_run_config(config_file if config_file else profile_path(profile or "quick"))
     return (dataclasses.replace(config, seed=seed) if seed is not None else config).validate()
 
@@ -65,13 +69,12 @@ def versions() -> dict:
 
 class Pipeline:
     def __init__(self, config: RunConfig, out: str | Path, progress: Callable[[str, int, int], None] | None = None,
-                 log: Callable[[str], None] | None = None, workers: int = 0):
+                 workers: int = 0):
         """`workers`: processes for the trials (0: one per core). The results do not depend on it."""
         self.config = config.validate()
         self.workers = workers
         self.out = Path(out)
         self.progress = progress or (lambda *a: None)
-        self.log = log or (lambda message: None)
         self.paths = {"graph": self.out / "graph.npz", "reach": self.out / "reach", "grasp": self.out / "grasp",
                       "analysis": self.out / "analysis"}
 
@@ -80,16 +83,13 @@ class Pipeline:
         return self.out / f"{stage}.stage.json"
 
     def _fingerprint(self, stage: str) -> str:
-        c, p = self.config, self.paths
+        fingerprint, p = stage_fingerprint(self.config, stage), self.paths
         if stage == "babble":
-            return config_fingerprint(c, "world", "perception", "babble")
-        graph = file_digest(p["graph"])
-        if stage == "reach":
-            return config_fingerprint(c, "world", "perception", "reach") + f"graph {graph}"
+            return fingerprint
+        fingerprint += f"graph {file_digest(p['graph'])}"
         if stage == "grasp":
-            return (config_fingerprint(c, "world", "perception", "reach", "grasp") + f"graph {graph} "
-                    f"reach {file_digest(p['reach'] / 'reach.json')}")
-        return config_fingerprint(c, "analysis") + f"graph {graph}"
+            fingerprint += f" reach {file_digest(p['reach'] / 'reach.json')}"
+        return fingerprint
 
     def _saved(self, stage: str) -> dict:
         try:
@@ -116,7 +116,7 @@ class Pipeline:
             fingerprint = self._fingerprint(stage)
             saved = self._saved(stage)
             if saved.get("fingerprint") == fingerprint and saved.get("complete"):
-                self.log(f"{stage}: inputs unchanged, skipped (took {saved['wall_time_s']:.0f} s)")
+                log.info(f"{stage}: inputs unchanged, skipped (took {saved['wall_time_s']:.0f} s)")
                 timings[stage] = {"wall_time_s": saved["wall_time_s"], "skipped": True}
                 continue
             if saved and saved.get("fingerprint") != fingerprint:  # ran before with other inputs: start over
@@ -128,19 +128,19 @@ class Pipeline:
             wall = time.perf_counter() - start
             write_json(self._stamp(stage), {"fingerprint": fingerprint, "complete": True, "wall_time_s": wall})
             timings[stage] = {"wall_time_s": wall, "skipped": False}
-            self.log(f"{stage}: done in {wall:.0f} s")
+            log.info(f"{stage}: done in {wall:.0f} s")
         results = collect_results(self.out, self.config)
         write_json(self.out / "results.json", results)
         write_json(self.out / "stages.json", {"stages": timings, "versions": versions()})
-        from pps_drake.report import report_markdown
+        from pps_drake.report.tables import report_markdown
         write_atomic(self.out / "report.md", report_markdown(results, timings, versions()))
         return results
 
     # ---- the stages -------------------------------------------------------------------------------
     def _babble(self) -> None:
-        from pps_drake.babble import babble
-        from pps_drake.figures import figure_3a, figure_3b
-        from pps_drake.ground_truth import GroundTruth
+        from pps_drake.experiments.babble import babble
+        from pps_drake.report.figures import figure_3a, figure_3b
+        from pps_drake.sim.ground_truth import GroundTruth
         graph_path = self.paths["graph"]
         write_atomic(graph_path.with_name("graph.config.yaml"), dump_config(self.config))
         graph = babble(self.config, graph_path, progress_callback=lambda d, t: self.progress("exp1", d, t))
@@ -149,15 +149,17 @@ class Pipeline:
         figure_3b(graph, GroundTruth(self.config.world), graph_path.with_name("graph.fig3b.png"))
 
     def _reach(self) -> None:
-        from pps_drake.graph import PPSGraph
-        from pps_drake.trials import ReachExperiments, write_reach_outputs
+        from pps_drake.agent.graph import PPSGraph
+        from pps_drake.experiments.reach_experiments import ReachExperiments
+        from pps_drake.report.stages import write_reach_outputs
         graph = PPSGraph.load(self.paths["graph"])
         results = ReachExperiments(self.config, graph, self.paths["reach"], self.progress, self.workers).run()
         write_reach_outputs(results, self.paths["reach"], self.config)
 
     def _grasp(self) -> None:
-        from pps_drake.graph import PPSGraph
-        from pps_drake.grasp_trials import GraspExperiments, write_grasp_outputs
+        from pps_drake.agent.graph import PPSGraph
+        from pps_drake.experiments.grasp_experiments import GraspExperiments
+        from pps_drake.report.stages import write_grasp_outputs
         graph = PPSGraph.load(self.paths["graph"])
         reach_results = json.loads((self.paths["reach"] / "reach.json").read_text())
         results = GraspExperiments(self.config, graph, reach_results, self.paths["grasp"], self.progress,
@@ -165,7 +167,7 @@ class Pipeline:
         write_grasp_outputs(results, self.paths["grasp"], self.config)
 
     def _analysis(self) -> None:
-        from analysis.study import analyze
+        from pps_drake.analysis.study import analyze
         a = self.config.analysis
         analyze(self.paths["graph"], self.paths["analysis"], perception_nodes=a.perception_nodes,
                 probe_nodes=a.probe_nodes)
@@ -189,12 +191,11 @@ def collect_results(out: Path, config: RunConfig) -> dict:
         results["exp2"]["iou_values"] = len(e2["iou_values"])
         results["exp4"] = reach["exp4"]
         results["fig5"] = {k: reach["fig5"][k] for k in ("thresholds", "table", "chosen_feature")}
-        results["reach_reliability"] = {n: reach[n]["reliability"] for n in ("exp3", "exp5", "exp6", "exp7")}
+        results["reach_reliability"] = {n: reach[n]["reliability"] for n in REACH_SETS}
     grasp = _read(out / "grasp" / "grasp.json")
     if grasp:
-        from pps_drake.grasp_trials import RESULT_SETS
         results["grasp"] = {n: {k: grasp[n][k] for k in ("outcomes", "ground_truth_grasp_rate", "activation_rate",
-                                                         "agreement", "grasp_agreement", "disagreements")} for n in RESULT_SETS}
+                                                         "agreement", "grasp_agreement", "disagreements")} for n in GRASP_SETS}
         results["exp9"] = grasp["exp9"]
         results["exp10"] = {k: grasp["exp10"][k] for k in ("criterion", "trajectories", "activations", "agrees_with_paper")}
         results["exp11"] = {"preshape_offset": grasp["exp11"]["preshape_offset"]}

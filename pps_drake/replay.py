@@ -15,12 +15,11 @@ import numpy as np
 from pydrake.geometry import Meshcat, Rgba
 from pydrake.perception import BaseField, Fields, PointCloud
 
+from pps_drake.agent.graph import PPSGraph
 from pps_drake.config import load_run_config
 from pps_drake.errors import PpsError
+from pps_drake.experiments.sets import REACH_SETS
 from pps_drake.fileio import write_atomic
-from pps_drake.graph import PPSGraph
-
-REACH_SETS = ("exp3", "exp5", "exp6", "exp7")
 
 
 def find_trial(run_dir: Path, trial: str) -> tuple[dict, str, dict]:
@@ -54,8 +53,9 @@ def node_cloud(graph: PPSGraph, truth) -> PointCloud:
 def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool = False,
            meshcat: Meshcat | None = None) -> dict:
     """Run the trial again with Meshcat recording; write the HTML; return what the replay saw."""
-    from pps_drake.grasp_trials import replay_plan, score
-    from pps_drake.trials import ReachWorld
+    from pps_drake.agent.policies import replay_plan
+    from pps_drake.experiments.grasp_experiments import score
+    from pps_drake.experiments.trial_world import TrialWorld
     run_dir = Path(run_dir)
     record, stage, results = find_trial(run_dir, trial)
     config_file = next((p for p in (run_dir / stage / "config.yaml", run_dir / "config.yaml") if p.is_file()), None)
@@ -66,7 +66,7 @@ def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool =
     graph = PPSGraph.load(graph_file)
     meshcat = meshcat or Meshcat()
     color = config.reach.target_block
-    world = ReachWorld(config, graph, [color], reflex=stage == "grasp", meshcat=meshcat)
+    world = TrialWorld(config, graph, [color], reflex=stage == "grasp", meshcat=meshcat)
     index = int(record.get("placement_index", trial.partition("/")[2]))
     poses = world.place_blocks(np.random.default_rng([config.seed, 1, index]))
     if not np.allclose(poses[color].translation(), record["placement"][color], atol=1e-9):
@@ -78,7 +78,7 @@ def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool =
     visualizer.StartRecording()
     plan = replay_plan(record)
     plan.w2 = record.get("w2")
-    again = world.trial(poses, lambda objects: plan, record.get("commanded_aperture", 100.0))
+    again = world.trial(poses, lambda objects: plan, record.get("commanded_aperture", 100.0)).to_dict()
     visualizer.StopRecording()
     visualizer.PublishRecording()
     write_atomic(Path(html), meshcat.StaticHtml())

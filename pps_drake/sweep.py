@@ -17,10 +17,12 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from pps_drake import paper
-from pps_drake.config import RunConfig, dump_config
+from pps_drake.config import RunConfig, dump_config, load_run_config_text
 from pps_drake.errors import ConfigError, PpsError
+from pps_drake.experiments.pool import available_cores
 from pps_drake.fileio import write_atomic, write_json
+from pps_drake.logs import log
+from pps_drake.report import paper
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -36,14 +38,10 @@ def parse_seeds(text: str) -> list[int]:
 
 def run_seed(config_yaml: str, seed: int, out: str, until: str) -> dict:
     """One seed's reproduce, in a worker (a top-level function, so that it pickles)."""
-    import logging
-
-    import pydrake.common  # noqa: F401  (sets up Drake's logger, which the next line quiets)
-    from pydrake.common.yaml import yaml_load_typed
-
+    from pps_drake.logs import quiet_drake
     from pps_drake.pipeline import Pipeline
-    logging.getLogger("drake").setLevel(logging.WARNING)
-    config = dataclasses.replace(yaml_load_typed(schema=RunConfig, data=config_yaml), seed=seed)
+    quiet_drake()
+    config = dataclasses.replace(load_run_config_text(config_yaml), seed=seed)
     return Pipeline(config, out, workers=1).run(until=until)  # the seeds are the parallelism
 
 
@@ -83,7 +81,7 @@ def paper_value(name: str) -> float | None:
     if parts[0] == "reach" and parts[2] == "l":
         return paper.REACH_RELIABILITY[parts[1]]
     if parts[0] == "grasp" and parts[1] in paper.GRASP_OUTCOMES:
-        from pps_drake.grasp import OUTCOMES
+        from pps_drake.agent.grasp import OUTCOMES
         if parts[2] in OUTCOMES:
             return paper.GRASP_OUTCOMES[parts[1]][OUTCOMES.index(parts[2])]
     if name == "exp2.trajectories":
@@ -125,8 +123,8 @@ def sweep_markdown(summary: dict, seeds: list[int]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def sweep(config: RunConfig, seeds: list[int], out: str | Path, jobs: int | None = None,
-          scheduler: str | None = None, until: str = "analysis", log=print) -> dict:
+def sweep(config: RunConfig, seeds: list[int], out: str | Path, workers: int = 0,
+          scheduler: str | None = None, until: str = "analysis") -> dict:
     """Run every seed (resumably, each in DIR/seed-N) and write sweep.json and sweep.md."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -143,14 +141,14 @@ def sweep(config: RunConfig, seeds: list[int], out: str | Path, jobs: int | None
                                  [until] * len(seeds), pure=False)
             results = dict(zip(seeds, client.gather(futures)))
     else:
-        jobs = jobs or min(len(seeds), max(1, multiprocessing.cpu_count()))
+        workers = workers or min(len(seeds), available_cores())
         # spawn, not fork: each worker builds its own Drake systems from scratch.
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = {seed: pool.submit(run_seed, text, seed, folders[seed], until) for seed in seeds}
             results = {}
             for seed, future in futures.items():
                 results[seed] = future.result()
-                log(f"seed {seed}: done")
+                log.info(f"seed {seed}: done")
     summary = spread({seed: metrics(r) for seed, r in results.items()})
     write_json(out / "sweep.json", {"seeds": seeds, "figures": summary})
     write_atomic(out / "sweep.md", sweep_markdown(summary, seeds))

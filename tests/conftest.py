@@ -6,17 +6,16 @@ import numpy as np
 import pytest
 
 from pps_drake.config import ReflexSettings, SceneSettings, WorldConfig
-from pps_drake.ground_truth import GroundTruth
-from pps_drake.world import build_world
+from pps_drake.sim.ground_truth import GroundTruth
+from pps_drake.sim.world import build_world
 
 REPO = Path(__file__).resolve().parents[1]
-FACTS = REPO.parent / "shared" / "baxter" / "baxter_facts.json"
+# A copy of shared/baxter/baxter_facts.json (public numbers), so that a fresh clone tests everything.
+FACTS = REPO / "tests" / "data" / "baxter_facts.json"
 
 
 @pytest.fixture(scope="session")
 def facts():
-    if not FACTS.is_file():
-        pytest.skip(f"published Baxter facts not present at {FACTS}")
     return json.loads(FACTS.read_text())
 
 
@@ -55,8 +54,8 @@ def random_valid_configurations(truth, n, seed, start=None, margin_px=2.0):
 @pytest.fixture(scope="session")
 def small_graph(tmp_path_factory):
     """A 120-node PPS graph babbled once for the session (a few seconds)."""
-    from pps_drake.babble import babble
     from pps_drake.config import BabbleSettings, RunConfig
+    from pps_drake.experiments.babble import babble
     path = tmp_path_factory.mktemp("graph") / "graph.npz"
     config = RunConfig(seed=7, babble=BabbleSettings(nodes=120, checkpoint_every=50))
     return babble(config, path), path, config

@@ -4,9 +4,15 @@ import json
 import numpy as np
 import pytest
 
-from analysis.checks import edge_safety, perception_check
-from analysis.jacobians import neighbour_fits, output_angles_deg, rel_frobenius_error, step_error, true_jacobians
-from analysis.study import analyze
+from pps_drake.analysis.checks import edge_safety, perception_check
+from pps_drake.analysis.jacobians import (
+    neighbour_fits,
+    output_angles_deg,
+    rel_frobenius_error,
+    step_error,
+    true_jacobians,
+)
+from pps_drake.analysis.study import analyze
 
 
 def test_the_neighbour_estimator_recovers_a_linear_map_exactly(small_graph):
@@ -62,7 +68,7 @@ def test_analyze_writes_the_study(small_graph, tmp_path):
 
 
 def test_central_differences_recover_a_linear_map_and_are_second_order():
-    from pps_drake.probe import central_difference_jacobian
+    from pps_drake.agent.jacobian import central_difference_jacobian
     J = np.random.default_rng(3).normal(0, 20, (7, 3))
     q0 = np.zeros(7)
     assert np.allclose(central_difference_jacobian(q0, lambda q: q @ J, 0.05), J)
@@ -72,9 +78,9 @@ def test_central_differences_recover_a_linear_map_and_are_second_order():
 
 
 def test_small_moves_beat_the_paper_estimator(small_graph, truth):
-    from pps_drake import reach
-    from pps_drake.probe import SmallMoveProber
-    from analysis.jacobians import jacobian_study
+    from pps_drake.agent import reach
+    from pps_drake.analysis.jacobians import jacobian_study
+    from pps_drake.sim.probe import SmallMoveProber
     graph, _, config = small_graph
     scale = reach.depth_scale(graph, truth.fx, 0.0)
     summary, _ = jacobian_study(graph, truth, scale, probe=SmallMoveProber(config, graph.self_model, scale),

@@ -119,3 +119,27 @@ def test_replay_of_a_folder_without_results_is_one_line(tmp_path):
     assert result.returncode == 2 and "no grasp.json" in result.stderr
     result = run("replay", str(tmp_path), "--trial", "exp12", "--html", str(tmp_path / "x.html"))
     assert result.returncode == 2 and "SET/INDEX" in result.stderr
+
+
+def test_version_quiet_json_and_paths_on_stderr(tmp_path):
+    from pps_drake import __version__
+    version = run("--version")
+    assert version.returncode == 0 and version.stdout.strip() == f"pps-drake {__version__}"
+    out = tmp_path / "g.npz"
+    result = run("babble", "--nodes", "30", "--seed", "1", "--out", str(out), "--no-figures", "--json")
+    assert result.returncode == 0
+    summary = json.loads(result.stdout)  # stdout holds the results alone
+    assert summary["nodes"] == 30
+    assert "wrote" in result.stderr and "fig3b" not in result.stderr  # paths on stderr; no figure claimed
+    assert "\r" not in result.stderr  # not a terminal: plain progress lines
+    quiet = run("-q", "graph-info", str(out), "--json")
+    assert quiet.returncode == 0 and quiet.stderr == "" and json.loads(quiet.stdout)["nodes"] == 30
+
+
+def test_progress_is_plain_lines_off_a_terminal(capsys):
+    from pps_drake.logs import Progress
+    progress = Progress(plain_interval=3600)
+    for done in range(1, 6):
+        progress("exp2", done, 5)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0].startswith("exp2: 1/5") and lines[-1].startswith("exp2: 5/5") and len(lines) == 2

@@ -3,13 +3,14 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import random_valid_configurations
 from pydrake.systems.analysis import Simulator
 
 from pps_drake.config import ReflexSettings, SceneSettings
-from pps_drake.ground_truth import GroundTruth
-from pps_drake.models import HAND_BODIES, block_pose_on_table
-from pps_drake.world import build_world, follow_path
-from conftest import random_valid_configurations
+from pps_drake.sim.ground_truth import GroundTruth
+from pps_drake.sim.models import HAND_BODIES, block_pose_on_table
+from pps_drake.sim.scene_ik import palm_inverse_kinematics
+from pps_drake.sim.world import build_world, follow_path
 
 
 def command(q, aperture=100.0):
@@ -45,9 +46,9 @@ def test_reflex_grasps_a_block_between_the_open_fingers_and_carries_it(dynamic_c
     rng = np.random.default_rng(seed)
     x, y = rng.uniform([0.6, -0.1], [0.85, 0.3])
     top = dynamic_config.scene.table_top_z
-    q_grasp = truth.inverse_kinematics([x, y, top + 0.075], dynamic_config.home_q, seed=seed)
-    q_lift = truth.inverse_kinematics([x, y, top + 0.175], q_grasp, seed=seed)
-    q_carry = truth.inverse_kinematics([x - 0.1, y + 0.05, top + 0.175], q_lift, seed=seed)
+    q_grasp = palm_inverse_kinematics(truth, [x, y, top + 0.075], dynamic_config.home_q, seed=seed)
+    q_lift = palm_inverse_kinematics(truth, [x, y, top + 0.175], q_grasp, seed=seed)
+    q_carry = palm_inverse_kinematics(truth, [x - 0.1, y + 0.05, top + 0.175], q_lift, seed=seed)
     assert q_grasp is not None and q_lift is not None and q_carry is not None
     block = block_pose_on_table(dynamic_config.scene, x, y, rng.uniform(-np.pi, np.pi))
     simulator, context = start(world, q=q_grasp, block_poses={"red": block})
@@ -76,7 +77,7 @@ def test_a_side_swipe_bumps_the_block_and_the_fingers_stay_open_without_the_refl
     # the leading finger meets it side on.
     path, q = [], np.array(config.home_q)
     for yy in np.linspace(y + 0.15, y - 0.15, 7):
-        q = truth.inverse_kinematics([x, yy, top + 0.055], q, finger_axis=[0, 1, 0])
+        q = palm_inverse_kinematics(truth, [x, yy, top + 0.055], q, finger_axis=[0, 1, 0])
         assert q is not None
         path.append(command(q))
     simulator, context = start(world, q=path[0][:7], block_poses={"red": block_pose_on_table(config.scene, x, y)})

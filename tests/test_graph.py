@@ -5,9 +5,9 @@ import zipfile
 import numpy as np
 import pytest
 
-from pps_drake.babble import Babbler, babble, checkpoint_path
+from pps_drake.agent.graph import GraphFileError, PPSGraph, chain_edges, edge_lengths, heuristic_edges
 from pps_drake.config import BabbleSettings, RunConfig
-from pps_drake.graph import GraphFileError, PPSGraph, chain_edges, edge_lengths, heuristic_edges
+from pps_drake.experiments.babble import Babbler, babble, checkpoint_path
 
 
 def test_babbling_steps_follow_eq_9(truth, monkeypatch):

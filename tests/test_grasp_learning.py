@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from pps_drake import grasp
+from pps_drake.agent import grasp
 
 
 def test_the_reflex_is_sensed_as_an_unbidden_drop_of_aperture_that_stays():

@@ -8,10 +8,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pps_drake.grasp import preshape_configuration
-from pps_drake.grasp_trials import score
-from pps_drake.models import block_pose_on_table
-from pps_drake.trials import Plan, ReachWorld
+from pps_drake.agent.grasp import preshape_configuration
+from pps_drake.agent.policies import Plan
+from pps_drake.experiments.grasp_experiments import score
+from pps_drake.experiments.trial_world import TrialWorld
+from pps_drake.sim.models import block_pose_on_table
+from pps_drake.sim.scene_ik import palm_inverse_kinematics
 
 X, Y = 0.72, 0.12  # a spot on the table the arm reaches with the gripper pointing down
 
@@ -19,7 +21,7 @@ X, Y = 0.72, 0.12  # a spot on the table the arm reaches with the gripper pointi
 @pytest.fixture(scope="module")
 def runner(small_graph):
     graph, _, config = small_graph
-    return ReachWorld(config, graph, ["red"], reflex=True)
+    return TrialWorld(config, graph, ["red"], reflex=True)
 
 
 def top_down_approach(runner, graph, config) -> Plan:
@@ -27,8 +29,8 @@ def top_down_approach(runner, graph, config) -> Plan:
     the block stands between the pads, the pads parallel to two of its faces (a block met at a slant
     can be squeezed out and tip over: a Palmar bump, the subject of Exp. 12)."""
     truth, top = runner.truth, config.world.scene.table_top_z
-    q_down = truth.inverse_kinematics([X, Y, top + 0.075], graph.q[graph.home], finger_axis=[0, 1, 0])
-    q_above = truth.inverse_kinematics([X, Y, top + 0.175], q_down, finger_axis=[0, 1, 0])
+    q_down = palm_inverse_kinematics(truth, [X, Y, top + 0.075], graph.q[graph.home], finger_axis=[0, 1, 0])
+    q_above = palm_inverse_kinematics(truth, [X, Y, top + 0.175], q_down, finger_axis=[0, 1, 0])
     assert q_down is not None and q_above is not None
     neighbour = int(graph.neighbors(graph.home)[0])
     return Plan(path=[graph.home, neighbour], n_f=neighbour, extra=[q_above, q_down], q_f_star=q_down,
@@ -42,7 +44,7 @@ def outcome(runner, record) -> dict:
 def test_an_approach_along_the_gripper_vector_triggers_the_reflex_and_grasps(small_graph, runner):
     graph, _, config = small_graph
     poses = {"red": block_pose_on_table(config.world.scene, X, Y)}
-    record = runner.trial(poses, lambda objects: top_down_approach(runner, graph, config))
+    record = runner.trial(poses, lambda objects: top_down_approach(runner, graph, config)).to_dict()
     result = outcome(runner, record)
     assert result["activated"] and result["activated_truth"]
     assert 20.0 < record["apertures"][-1] < 80.0  # closed onto the 3.5 cm block, not on nothing
@@ -56,13 +58,13 @@ def test_a_side_swipe_bumps_the_block_without_a_reflex(small_graph, runner):
     truth, top = runner.truth, config.world.scene.table_top_z
     swipe, q = [], graph.q[graph.home]
     for y in np.linspace(Y + 0.15, Y - 0.15, 7):  # the leading finger meets the block side on
-        q = truth.inverse_kinematics([X, y, top + 0.055], q, finger_axis=[0, 1, 0])
+        q = palm_inverse_kinematics(truth, [X, y, top + 0.055], q, finger_axis=[0, 1, 0])
         assert q is not None
         swipe.append(q)
     neighbour = int(graph.neighbors(graph.home)[0])
-    above = truth.inverse_kinematics([X, Y + 0.15, top + 0.2], swipe[0])
+    above = palm_inverse_kinematics(truth, [X, Y + 0.15, top + 0.2], swipe[0])
     plan = Plan(path=[graph.home, neighbour], n_f=neighbour, extra=[above, *swipe], info={"policy": "test: swipe"})
-    record = runner.trial({"red": block_pose_on_table(config.world.scene, X, Y)}, lambda objects: plan)
+    record = runner.trial({"red": block_pose_on_table(config.world.scene, X, Y)}, lambda objects: plan).to_dict()
     result = outcome(runner, record)
     assert not result["activated"] and not result["activated_truth"]
     assert record["ground_truth"]["red"]["moved"]
@@ -72,7 +74,7 @@ def test_a_side_swipe_bumps_the_block_without_a_reflex(small_graph, runner):
 def test_closed_fingers_never_trigger_the_reflex(small_graph, runner):
     graph, _, config = small_graph
     poses = {"red": block_pose_on_table(config.world.scene, X, Y)}
-    record = runner.trial(poses, lambda objects: top_down_approach(runner, graph, config), aperture=0.0)
+    record = runner.trial(poses, lambda objects: top_down_approach(runner, graph, config), aperture=0.0).to_dict()
     result = outcome(runner, record)
     assert not result["activated"] and not result["activated_truth"]
     assert result["agent"] in ("bump", "miss") and result["agent"] == result["truth"]
@@ -81,7 +83,7 @@ def test_closed_fingers_never_trigger_the_reflex(small_graph, runner):
 def test_eq_15_places_the_preshape_point_where_intended(small_graph, runner):
     graph, _, config = small_graph
     truth, top = runner.truth, config.world.scene.table_top_z
-    q_final = truth.inverse_kinematics([X, Y, top + 0.075], graph.q[graph.home])
+    q_final = palm_inverse_kinematics(truth, [X, Y, top + 0.075], graph.q[graph.home])
     scale = runner.scale
     jacobian = (truth.image_jacobian(q_final) * np.array([[1.0], [1.0], [scale]])).T  # 7x3, as the agent fits it
     g = np.array([1.0, -2.0])
@@ -93,9 +95,9 @@ def test_eq_15_places_the_preshape_point_where_intended(small_graph, runner):
 
 def test_without_the_reflex_the_same_approach_passes_around_the_block(small_graph):
     graph, _, config = small_graph
-    runner = ReachWorld(dataclasses.replace(config), graph, ["red"], reflex=False)
+    runner = TrialWorld(dataclasses.replace(config), graph, ["red"], reflex=False)
     poses = {"red": block_pose_on_table(config.world.scene, X, Y)}
-    record = runner.trial(poses, lambda objects: top_down_approach(runner, graph, config))
+    record = runner.trial(poses, lambda objects: top_down_approach(runner, graph, config)).to_dict()
     result = outcome(runner, record)
     assert not result["activated"] and not result["activated_truth"]
     assert not record["ground_truth"]["red"]["moved"]  # the open fingers came down on either side of it

@@ -4,13 +4,24 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import FACTS, REPO
 from pydrake.multibody.plant import MultibodyPlant
 
 from pps_drake.config import FINGER_STROKE, JOINT_NAMES, NEUTRAL_Q, SceneSettings
 from pps_drake.errors import ModelError
-from pps_drake.models import (FLOOR_URL, MARKER_URL, ROBOT_URL, TABLE_URL, BLOCK_SIZE, add_scene, block_url,
-                              load_model, make_parser, models_dir, robot_joints)
-from conftest import FACTS, REPO
+from pps_drake.sim.models import (
+    BLOCK_SIZE,
+    FLOOR_URL,
+    MARKER_URL,
+    ROBOT_URL,
+    TABLE_URL,
+    add_scene,
+    block_url,
+    load_model,
+    make_parser,
+    models_dir,
+    robot_joints,
+)
 
 
 def finalized_plant(blocks=("red", "green", "blue")):

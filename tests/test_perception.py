@@ -1,14 +1,22 @@
 """The agent's perception, checked against the renderer's label image (which the agent never sees)."""
 import numpy as np
 import pytest
-
-from pps_drake.config import PerceptionSettings, SceneSettings, WorldConfig
-from pps_drake.ground_truth import GroundTruth
-from pps_drake.perception import (SelfColorModel, iou, major_axis, pack_masks, perceive_hand, perceive_objects,
-                                  unpack_masks)
-from pps_drake.placement import sample_unoccluded_placements, visual_label, visual_labels
-from pps_drake.world import build_world
 from conftest import random_valid_configurations
+
+from pps_drake.agent.perception import (
+    SelfColorModel,
+    iou,
+    major_axis,
+    pack_masks,
+    perceive_hand,
+    perceive_objects,
+    unpack_masks,
+)
+from pps_drake.config import PerceptionSettings, SceneSettings, WorldConfig
+from pps_drake.experiments.placement import sample_unoccluded_placements
+from pps_drake.sim.ground_truth import GroundTruth
+from pps_drake.sim.labels import visual_label, visual_labels
+from pps_drake.sim.world import build_world
 
 
 def body_labels(world, instance, skip=("torso", "pedestal", "base")):

@@ -1,6 +1,7 @@
 """reproduce and sweep: stages skipped when their inputs are unchanged, same seed same results, the spread."""
 import dataclasses
 import json
+import logging
 
 import numpy as np
 import pytest
@@ -19,23 +20,23 @@ def test_the_paper_profile_is_the_default_config_and_the_quick_one_is_small():
         profile_path("huge")
 
 
-def test_same_seed_same_results_and_unchanged_stages_are_skipped(tmp_path):
+def test_same_seed_same_results_and_unchanged_stages_are_skipped(tmp_path, caplog):
+    caplog.set_level(logging.INFO, logger="pps_drake")
     quick = load_profile("quick")  # its first stage, on a smaller graph to keep the suite fast
     config = dataclasses.replace(quick, babble=dataclasses.replace(quick.babble, nodes=300))
-    logs = []
-    first = Pipeline(config, tmp_path / "a", log=logs.append).run(until="babble")
-    second = Pipeline(config, tmp_path / "b").run(until="babble")
+    first = Pipeline(config, tmp_path / "a").run(until="babble")
+    Pipeline(config, tmp_path / "b").run(until="babble")
     assert (tmp_path / "a" / "results.json").read_bytes() == (tmp_path / "b" / "results.json").read_bytes()
     assert first["exp1"]["nodes"] == config.babble.nodes
     graph_bytes = (tmp_path / "a" / "graph.npz").read_bytes()
-    Pipeline(config, tmp_path / "a", log=logs.append).run(until="babble")
-    assert logs[-1].startswith("babble: inputs unchanged, skipped")
+    Pipeline(config, tmp_path / "a").run(until="babble")
+    assert caplog.messages[-1].startswith("babble: inputs unchanged, skipped")
     assert (tmp_path / "a" / "graph.npz").read_bytes() == graph_bytes
     report = (tmp_path / "a" / "report.md").read_text()
     assert "## Experiment 1" in report and "drake 1.51.1" in report
     # A changed input runs the stage again; another seed gives another graph.
-    other = Pipeline(dataclasses.replace(config, seed=1), tmp_path / "a", log=logs.append).run(until="babble")
-    assert logs[-1].startswith("babble: done")
+    other = Pipeline(dataclasses.replace(config, seed=1), tmp_path / "a").run(until="babble")
+    assert caplog.messages[-1].startswith("babble: done")
     assert other["exp1"] != first["exp1"]
 
 
@@ -47,9 +48,11 @@ def test_reproduce_from_the_command_line_writes_the_report(tmp_path, capsys):
     assert "Experiment 1" in capsys.readouterr().out
     results = json.loads((tmp_path / "run" / "results.json").read_text())
     assert results["exp1"]["nodes"] == 40 and results["seed"] == 0
-    assert main(["reproduce", "--profile", "quick", "--config", str(tmp_path / "missing.yaml"),
-                 "--out", str(tmp_path / "x")]) == 2
+    assert main(["reproduce", "--config", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "x")]) == 2
     assert "config file not found" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # a profile and a config file: one or the other, never one ignored
+        main(["reproduce", "--profile", "quick", "--config", str(path), "--out", str(tmp_path / "x")])
+    assert "not allowed with argument" in capsys.readouterr().err
 
 
 def test_seed_lists_and_the_spread_over_seeds():
@@ -70,8 +73,7 @@ def test_a_sweep_runs_two_seeds_through_a_local_dask_cluster(tmp_path):
     config = dataclasses.replace(RunConfig(), babble=BabbleSettings(nodes=30))
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        summary = sweep(config, [0, 1], tmp_path, scheduler=cluster.scheduler_address, until="babble",
-                        log=lambda m: None)
+        summary = sweep(config, [0, 1], tmp_path, scheduler=cluster.scheduler_address, until="babble")
     assert set(summary["exp1.total_edges"]["per_seed"]) == {"0", "1"}
     for seed in (0, 1):
         results = json.loads((tmp_path / f"seed-{seed}" / "results.json").read_text())
@@ -82,7 +84,7 @@ def test_a_sweep_runs_two_seeds_through_a_local_dask_cluster(tmp_path):
 
 def test_a_sweep_on_local_worker_processes_matches_the_single_runs(tmp_path):
     config = dataclasses.replace(RunConfig(), babble=BabbleSettings(nodes=30))
-    summary = sweep(config, [0, 1], tmp_path / "sweep", jobs=2, until="babble", log=lambda m: None)
+    summary = sweep(config, [0, 1], tmp_path / "sweep", workers=2, until="babble")
     single = Pipeline(dataclasses.replace(config, seed=1), tmp_path / "single").run(until="babble")
     assert summary["exp1.total_edges"]["per_seed"]["1"] == single["exp1"]["total_edges"]
     assert (tmp_path / "sweep" / "seed-1" / "results.json").read_bytes() == \

@@ -2,8 +2,9 @@
 import numpy as np
 import pytest
 
-from pps_drake import reach
-from pps_drake.jacobian import fit_local_jacobian, jacobian_step, local_jacobian
+from pps_drake.agent import reach
+from pps_drake.agent.jacobian import fit_local_jacobian, jacobian_step, local_jacobian
+from pps_drake.agent.perception import ranges_meet
 
 
 def test_iou_clusters_separate_bumps_from_no_change_without_a_fixed_threshold():
@@ -48,13 +49,13 @@ def test_candidate_final_nodes_equal_a_brute_force_check(small_graph):
             masks = [graph.palm_mask(i) if kind == "palm" else graph.hand_mask(i) for i in range(graph.n_nodes)]
             ranges = graph.palm_depth_range if kind == "palm" else graph.hand_depth_range
             brute = [i for i in range(graph.n_nodes)
-                     if reach.cell(bool(np.any(masks[i] & target)), reach.ranges_meet(ranges[i], depth)) == c]
+                     if reach.cell(bool(np.any(masks[i] & target)), ranges_meet(ranges[i], depth)) == c]
             assert found.tolist() == brute
     edge = reach.candidate_final_nodes(graph, target, depth, {"mask": "edge", "cell": "mask_and_depth"})
     _, predecessors = graph.shortest_paths_from(graph.home)
     for f in edge[:10]:
         mask, d = graph.swept_edge(int(predecessors[f]), int(f))
-        assert np.any(mask & target) and reach.ranges_meet(d, depth)
+        assert np.any(mask & target) and ranges_meet(d, depth)
 
 
 def test_distance_features_and_the_fig5_table():

@@ -8,8 +8,8 @@ import pytest
 
 from pps_drake.cli import main
 from pps_drake.config import dump_config
-from pps_drake.grasp_trials import score
-from pps_drake.trials import ReachWorld
+from pps_drake.experiments.grasp_experiments import score
+from pps_drake.experiments.trial_world import TrialWorld
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -33,10 +33,10 @@ def saved_run(small_graph, tmp_path_factory):
     shutil.copy(graph_path, run / "graph.npz")
     (run / "grasp").mkdir()
     (run / "grasp" / "config.yaml").write_text(dump_config(config))
-    world = ReachWorld(config, graph, ["red"], reflex=True)
+    world = TrialWorld(config, graph, ["red"], reflex=True)
     poses = world.place_blocks(np.random.default_rng([config.seed, 1, 0]))
     n_f = int(graph.neighbors(graph.home)[0])
-    record = world.trial(poses, lambda objects: (n_f, None, {"policy": "test"}))
+    record = world.trial(poses, lambda objects: (n_f, None, {"policy": "test"})).to_dict()
     record.update(placement_index=0, target="red", key="exp11/0")
     record["grasp"] = score(record, 0.8, config.grasp.reflex_drop_percent, "red")
     (run / "grasp" / "grasp.json").write_text(json.dumps({"exp11": {"records": [record]}, "learned_boundary": 0.8},

@@ -1,13 +1,15 @@
 """The kinematic world: its named ports, the agent's path following and percepts, and the camera's truth."""
 import numpy as np
 import pytest
+from conftest import random_valid_configurations
 from pydrake.systems.analysis import Simulator
 
 from pps_drake.config import SceneSettings, WorldConfig
-from pps_drake.ground_truth import GroundTruth
-from pps_drake.placement import sample_unoccluded_placements, visible_fractions, visual_label
-from pps_drake.world import build_world, follow_path
-from conftest import random_valid_configurations
+from pps_drake.experiments.placement import sample_unoccluded_placements, visible_fractions
+from pps_drake.sim.ground_truth import GroundTruth
+from pps_drake.sim.labels import visual_label
+from pps_drake.sim.scene_ik import palm_inverse_kinematics
+from pps_drake.sim.world import build_world, follow_path
 
 AGENT_INPUTS = ["proprioception", "color_image", "depth_image", "palmar_signal"]
 WORLD_OUTPUTS = ["commanded_configuration", "proprioception", "color_image", "depth_image", "label_image",
@@ -85,7 +87,7 @@ def test_image_jacobian_matches_finite_differences(truth):
 
 
 def test_segment_check_catches_a_collision_between_free_endpoints(truth):
-    q_above = truth.inverse_kinematics([0.7, 0.1, truth.config.scene.table_top_z + 0.15], truth.config.home_q)
+    q_above = palm_inverse_kinematics(truth, [0.7, 0.1, truth.config.scene.table_top_z + 0.15], truth.config.home_q)
     assert q_above is not None and truth.config_collision_free(q_above)
     below = q_above.copy()
     below[1] += 0.6  # s1 down: the hand goes into the table

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from pps_drake.agent.graph import PPSGraph
 from pps_drake.config import load_run_config
-from pps_drake.graph import PPSGraph
-from pps_drake.ground_truth import GroundTruth
+from pps_drake.sim.ground_truth import GroundTruth
 
 
 def main() -> None:
@@ -61,14 +61,15 @@ def main() -> None:
           f"final motion runs within 45 degrees of the fingers in "
           f"{sum(row['motion_along_fingers_cos'] > 0.7 for row in near)}")
     if args.small_moves:
-        from pps_drake.parallel import TrialJob, TrialPool
+        from pps_drake.experiments.pool import TrialPool
+        from pps_drake.experiments.runner import Exp11Choice, RunnerFactory, TrialJob
         small = dataclasses.replace(config, reach=dataclasses.replace(config.reach, jacobian_estimator="small_moves"))
         offset = grasp["exp11"]["preshape_offset"]
         jobs = [TrialJob(f"exp11/{i}", (config.seed, 1, i), ("red",), True,
-                         ("exp11", reach["exp4"]["chosen"], offset)) for i in range(len(reach["exp7"]["trials"]))]
-        from pps_drake.grasp_trials import score
+                         Exp11Choice(reach["exp4"]["chosen"], offset)) for i in range(len(reach["exp7"]["trials"]))]
+        from pps_drake.experiments.grasp_experiments import score
         outcomes = {}
-        with TrialPool(small, graph, 0) as pool:
+        with TrialPool(RunnerFactory.of(small, graph), 0) as pool:
             pool.run(jobs, lambda job, rec: outcomes.__setitem__(job.key, score(
                 rec, reach["exp2"]["learned_boundary"], config.grasp.reflex_drop_percent, "red")["agent"]))
         print(f"Exp 11 with the small-move Jacobian: {dict(collections.Counter(outcomes.values()))}")

@@ -11,7 +11,7 @@ import sys
 import cv2
 import numpy as np
 
-from pps_drake.graph import PPSGraph, chain_edges, edge_lengths, heuristic_edges
+from pps_drake.agent.graph import PPSGraph, chain_edges, edge_lengths, heuristic_edges
 
 NAMES = ["s0", "s1", "e0", "e1", "w0", "w1", "w2"]
 

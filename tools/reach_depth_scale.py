@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pps_drake import reach
+from pps_drake.agent import reach
+from pps_drake.agent.graph import PPSGraph
+from pps_drake.agent.jacobian import jacobian_step, local_jacobian, scaled_centers
+from pps_drake.agent.perception import unpack_masks
 from pps_drake.config import RunConfig
-from pps_drake.graph import PPSGraph
-from pps_drake.ground_truth import GroundTruth
-from pps_drake.jacobian import jacobian_step, local_jacobian, scaled_centers
-from pps_drake.perception import unpack_masks
+from pps_drake.sim.ground_truth import GroundTruth
 
 
 def main(graph_path, reach_dir):

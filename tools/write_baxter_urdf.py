@@ -1,9 +1,10 @@
 """Write models/baxter_left_arm.urdf from the published numbers in shared/baxter/baxter_facts.json.
 
 The URDF is committed; this script records how every number in it was obtained, and
-`tests/test_models.py` re-runs it (when shared/ is present) to check the committed file still matches.
+`tests/test_models.py` re-runs it on the repository's copy, tests/data/baxter_facts.json, to check that the
+committed file still matches.
 
-    python tools/write_baxter_urdf.py ../shared/baxter/baxter_facts.json models/baxter_left_arm.urdf
+    python tools/write_baxter_urdf.py tests/data/baxter_facts.json models/baxter_left_arm.urdf
 
 Choices that are ours, not the source's (also listed in README.md):
 - only the left arm; the right arm is left out (the agent never moves it).
@@ -109,27 +110,27 @@ def fixed(name, parent, child, xyz, rpy=(0, 0, 0)) -> str:
                   "origin_xyz": xyz, "origin_rpy": rpy})
 
 
-def link_geometry(l: dict, material="arm") -> str:
+def link_geometry(lk: dict, material="arm") -> str:
     body = ""
-    if "mesh_aabb_in_link_frame" in l:
-        body += aabb_visual(f'{l["name"]}_visual', l["mesh_aabb_in_link_frame"], material)
-    for k, c in enumerate(l.get("collision", [])):
+    if "mesh_aabb_in_link_frame" in lk:
+        body += aabb_visual(f'{lk["name"]}_visual', lk["mesh_aabb_in_link_frame"], material)
+    for k, c in enumerate(lk.get("collision", [])):
         if c["type"] == "cylinder":
-            body += collision(f'{l["name"]}_collision_{k}', "cylinder", (c["radius"], c["length"]),
+            body += collision(f'{lk["name"]}_collision_{k}', "cylinder", (c["radius"], c["length"]),
                               c["origin_xyz"], c["origin_rpy"])
-            if "mesh_aabb_in_link_frame" not in l:
-                body += visual(f'{l["name"]}_visual_{k}', "cylinder", (c["radius"], c["length"]),
+            if "mesh_aabb_in_link_frame" not in lk:
+                body += visual(f'{lk["name"]}_visual_{k}', "cylinder", (c["radius"], c["length"]),
                                c["origin_xyz"], c["origin_rpy"], material)
     return body
 
 
-def link_inertial(l: dict) -> str:
-    return inertial(l["mass"], l["com_xyz"], l["com_rpy"], l["inertia"])
+def link_inertial(lk: dict) -> str:
+    return inertial(lk["mass"], lk["com_xyz"], lk["com_rpy"], lk["inertia"])
 
 
 def build(facts: dict) -> str:
-    links = {l["name"]: l for l in facts["chain_links"]}
-    side = {l["name"]: l for l in facts["side_branch_links"]}
+    links = {lk["name"]: lk for lk in facts["chain_links"]}
+    side = {lk["name"]: lk for lk in facts["side_branch_links"]}
     side_joints = {j["name"]: j for j in facts["side_branch_joints"]}
     out = ['<?xml version="1.0"?>\n',
            '<!-- Written by tools/write_baxter_urdf.py from shared/baxter/baxter_facts.json; see that script. -->\n',
@@ -172,8 +173,8 @@ def build(facts: dict) -> str:
         sj = side_joints[h]
         out.append(fixed(h, "base", sj["child"], sj["origin_xyz"]))
     for h, jn in (("left_upper_elbow_visual", "left_e0_fixed"), ("left_upper_forearm_visual", "left_w0_fixed")):
-        l, sj = side[h], side_joints[jn]
-        out.append(link(h, link_inertial(l) + link_geometry(l)))
+        lk, sj = side[h], side_joints[jn]
+        out.append(link(h, link_inertial(lk) + link_geometry(lk)))
         out.append(fixed(jn, sj["parent"], h, sj["origin_xyz"], sj["origin_rpy"]))
 
     # Electric gripper, shipped left set-up: extended_narrow fingers, slot 2, paddle tips.

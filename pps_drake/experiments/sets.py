@@ -1,0 +1,5 @@
+"""The names of the trial sets, as results files and reports use them."""
+
+REACH_SETS = ("exp3", "exp5", "exp6", "exp7")  # the reach evaluations on the same placements
+EXP8_SETS = tuple(f"exp8_{name}" for name in REACH_SETS)  # Exp 8: each again with the reflex on
+GRASP_SETS = (*EXP8_SETS, "exp11", "exp12")  # every grasp set with an outcome table

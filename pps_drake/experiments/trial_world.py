@@ -1,0 +1,169 @@
+"""The trial world: the dynamic world in which the agent runs one trajectory, and what it records.
+
+The experimenter places the blocks (seeded, unoccluded, in view), lets the agent act, and records
+Drake's ground truth (contacts, block poses, the reflex latch, the fingers on the block) beside the
+agent's own percepts, in a `TrialRecord`, for scoring. The agent's choices come from
+`pps_drake.agent.policies`, and it sees only its own percepts.
+"""
+import dataclasses
+from collections.abc import Callable
+
+import numpy as np
+from pydrake.math import RollPitchYaw
+from pydrake.systems.analysis import Simulator
+
+from pps_drake.agent import reach
+from pps_drake.agent.graph import PPSGraph
+from pps_drake.agent.grasp import return_intersections
+from pps_drake.agent.perception import depth_range, iou, object_mask_by_hue, pack_masks, perceive_objects
+from pps_drake.agent.policies import Plan, plan_of
+from pps_drake.config import RunConfig
+from pps_drake.errors import PpsError
+from pps_drake.experiments.placement import sample_unoccluded_placements
+from pps_drake.experiments.records import TrialRecord
+from pps_drake.sim.camera import camera_intrinsics
+from pps_drake.sim.ground_truth import GroundTruth
+from pps_drake.sim.models import HAND_BODIES
+from pps_drake.sim.palmar import PAD_BODIES
+from pps_drake.sim.world import build_world, follow_path
+
+
+def agent_depth_scale(config: RunConfig, graph: PPSGraph) -> float:
+    """The agent's pixels per metre of depth (reach.depth_scale) for this camera and graph."""
+    return reach.depth_scale(graph, camera_intrinsics(config.world.camera)[0], config.reach.depth_scale_px_per_m)
+
+
+class TrialWorld:
+    """The dynamic world with the given blocks, in which the agent runs graph trajectories."""
+
+    def __init__(self, config: RunConfig, graph: PPSGraph, blocks: list[str], reflex: bool = False,
+                 log_commands: bool = False, meshcat=None):
+        scene = dataclasses.replace(config.world.scene, blocks=list(blocks), palm_marker=False)
+        self.config = dataclasses.replace(config.world, mode="dynamic", scene=scene,
+                                          reflex=dataclasses.replace(config.world.reflex, enabled=reflex))
+        self.frames = []
+        self.world = build_world(self.config, on_percept=self.frames.append, log_commands=log_commands,
+                                 meshcat=meshcat)
+        self.truth = GroundTruth(self.config)
+        self.simulator = Simulator(self.world.diagram)
+        self.context = self.simulator.get_mutable_context()
+        self.graph = graph
+        self.perception = config.perception
+        self.settings = config.reach
+        self.scale = agent_depth_scale(config, graph)
+
+    def place_blocks(self, rng: np.random.Generator, colors: list[str] | None = None) -> dict:
+        return sample_unoccluded_placements(self.world, self.truth, rng, colors)
+
+    def _go(self, q: np.ndarray, aperture: float = 100.0):
+        """Move to one configuration and return the percept taken there."""
+        self.frames.clear()
+        if not follow_path(self.world, self.simulator, np.concatenate([q, [aperture]])[None]):
+            raise PpsError("the agent did not reach a waypoint in time")
+        return self.frames[-1]
+
+    def plan(self, choice) -> Plan:
+        return plan_of(self.graph, choice)
+
+    def trial(self, poses: dict, choose: Callable, aperture: float = 100.0) -> TrialRecord:
+        """One trajectory: perceive at home, let `choose(objects)` plan it (a `Plan`, or (n_f, q_f*, info)),
+        go, and return home the way it came.
+
+        At each waypoint the agent compares every object's mask with its initial one; an apparent change
+        (IOU under `apparent_change_iou`) or arriving at the end sends it back home along the path. If home
+        does not confirm the change (an occlusion), the trajectory runs again, past that waypoint. Every
+        percept's aperture is kept (the Palmar reflex is sensed through it), and on the last way home the
+        target's mask and depth range at each graph node (the grasp check of section 5.1.1).
+        """
+        graph, world = self.graph, self.world
+        home_q = graph.q[graph.home]
+        world.reset(self.context, home_q, aperture, poses)
+        self.context.SetTime(0.0)
+        self.simulator.Initialize()
+        start = self._go(home_q, aperture)
+        objects = perceive_objects(start.rgb, start.depth, graph.self_model, self.perception)
+        hues = [o.hue for o in objects]
+        initial = [o.mask for o in objects]
+        plan = self.plan(choose(objects))
+        waypoints, nodes = plan.waypoints(graph)
+        last = len(waypoints)
+        skip, occlusions = 0, 0
+        apertures = [float(start.q[7])]
+        while True:
+            stop, triggered = last, None
+            for k, q in enumerate(waypoints, start=1):
+                percept = self._go(q, aperture)
+                apertures.append(float(percept.q[7]))
+                if k <= skip:
+                    continue
+                current = [object_mask_by_hue(percept.rgb, graph.self_model, h, self.perception) for h in hues]
+                if any(iou(a, b) < self.settings.apparent_change_iou for a, b in zip(initial, current)):
+                    stop, triggered = k, k
+                    break
+            back = list(zip(waypoints, nodes))[:max(stop - 1, 0)][::-1]  # the way it came
+            back.append((home_q, graph.home))
+            way_home = []
+            for q, n in back:
+                final_percept = self._go(q, aperture)
+                apertures.append(float(final_percept.q[7]))
+                if n >= 0 and hues:
+                    way_home.append((n, final_percept, self._held_truth(plan.target_color)))
+            final = [object_mask_by_hue(final_percept.rgb, graph.self_model, h, self.perception) for h in hues]
+            ious = [iou(a, b) for a, b in zip(initial, final)]
+            confirmed = any(v < self.settings.apparent_change_iou for v in ious)
+            if triggered is not None and triggered < last and not confirmed and occlusions < last:
+                occlusions += 1
+                skip = triggered
+                continue
+            break
+        reflex_truth = bool(world.port("reflex_active").Eval(self.context)[0] > 0.5)  # the latch holds to the end
+        record = self._record(poses, objects, plan, last, stop, triggered, occlusions, ious)
+        record.apertures = apertures
+        record.commanded_aperture = float(aperture)
+        record.reflex_active_truth = reflex_truth
+        record.return_nodes = [n for n, _, _ in way_home]
+        if hues:  # the first object is the target
+            masks = np.array([object_mask_by_hue(p.rgb, graph.self_model, hues[0], self.perception)
+                              for _, p, _ in way_home])
+            ranges = np.array([depth_range(m, p.depth) for m, (_, p, _) in zip(masks, way_home)])
+            meets = return_intersections(graph, record.return_nodes, masks, ranges) if len(way_home) else []
+            record.return_hand_meets = [bool(v) for v in meets]
+            record.return_held_truth = [h for _, _, h in way_home]
+        return record
+
+    def _held_truth(self, color: str | None) -> bool:
+        """Ground truth: both finger pads touch the block now (scoring only)."""
+        if color is None:
+            return False
+        monitor = self.world.contact_monitor
+        touching = monitor.touching(monitor.GetMyContextFromRoot(self.context)).get(color, set())
+        return set(PAD_BODIES) <= touching
+
+    def _record(self, poses, objects, plan, last, stop, triggered, occlusions, ious) -> TrialRecord:
+        monitor = self.world.contact_monitor
+        log = monitor.log(monitor.GetMyContextFromRoot(self.context))
+        after = self.world.block_poses(self.context)
+        truth = {}
+        for color, before in poses.items():
+            moved_m = float(np.linalg.norm(after[color].translation() - before.translation()))
+            tilt = float(np.degrees(np.arccos(np.clip(after[color].rotation().matrix()[2, 2], -1.0, 1.0))))
+            truth[color] = {"robot_contact": bool(log.touched_by.get(color)),
+                            "hand_contact": log.hand_touched(color, HAND_BODIES),
+                            "touched_by": sorted(log.touched_by.get(color, set())), "moved_m": moved_m,
+                            "tilt_deg": tilt,
+                            "moved": moved_m > self.settings.moved_threshold_m or tilt > 5.0}
+        path = plan.path
+        return TrialRecord(
+            placement={c: X.translation().tolist() for c, X in poses.items()},
+            placement_yaw={c: float(RollPitchYaw(X.rotation()).yaw_angle()) for c, X in poses.items()},
+            path=path, n_f=plan.n_f,
+            q_f_star=None if plan.q_f_star is None else np.asarray(plan.q_f_star).tolist(),
+            extra=[np.asarray(q).tolist() for q in plan.extra], replace_last=plan.replace_last,
+            w2=plan.w2, info=plan.info,
+            n_waypoints=last, executed_path=path[: stop + 1], stop_index=stop,
+            change_seen_at=triggered, occlusion_reruns=occlusions,
+            object_hues=[o.hue for o in objects], ious=ious,
+            object_masks=[pack_masks(o.mask[None])[0].tolist() for o in objects],
+            objects=[{"mask_pixels": int(o.mask.sum()), "depth_range": o.depth_range.tolist(),
+                      "center": o.center.tolist(), "axis": o.axis.tolist()} for o in objects],
+            ground_truth=truth, sim_time=self.context.get_time())

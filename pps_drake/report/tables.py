@@ -1,0 +1,137 @@
+"""`report.md`: every table of the paper beside ours, from a run's results.json (see pipeline.py)."""
+from __future__ import annotations
+
+from pps_drake.experiments.sets import REACH_SETS
+from pps_drake.report import paper
+
+FIGURES = [("graph.fig3a.png", "Fig. 3(a): palm centres of the nodes (agent's percepts)"),
+           ("graph.fig3b.png", "Fig. 3(b): true palm points (ground truth)"),
+           ("reach/fig5.png", "Fig. 5: distance features against bumps"),
+           ("reach/fig7.png", "Fig. 7: reach reliability"),
+           ("grasp/fig9.png", "Fig. 9: aperture against reach and reflex"),
+           ("grasp/fig11.png", "Fig. 11: grasp outcomes"),
+           ("grasp/fig12.png", "Fig. 12: placements by outcome"),
+           ("analysis/jacobian_errors.png", "Learned against true Jacobians (ground truth)")]
+
+
+def _pct(x) -> str:
+    return "n/a" if x is None else f"{x:.1%}"
+
+
+def report_markdown(results: dict, timings: dict, versions: dict) -> str:
+    lines = ["# pps_drake: the paper reproduced (Juett and Kuipers 2019), ours beside the paper's", "",
+             f"Seed {results['seed']}. Paper: one run on a physical Baxter, 40 placements per evaluation. Every "
+             "figure here was measured in this run; the config is at the end.", ""]
+    if "exp1" in results:
+        s, p = results["exp1"], paper.EXPERIMENT_1
+        lines += ["## Experiment 1: the PPS graph", "", "| | ours | paper |", "| --- | --- | --- |"]
+        for key in ("nodes", "chain_edges", "chain_edges_shorter_than_mean", "heuristic_edges_added", "total_edges"):
+            lines.append(f"| {key.replace('_', ' ')} | {s.get(key, 'n/a'):,} | {p[key]:,} |")
+        lines += [f"| mean chain edge length mu_e (rad) | {s['mean_chain_edge_length']:.3f} | (not reported) |", ""]
+    if "exp2" in results:
+        e2 = results["exp2"]
+        chosen = results["exp4"]["chosen"]
+        lines += ["## Experiment 2: exploring, the typical and the unusual outcome", ""]
+        lines += exp2_table(e2["trajectories"], e2["iou_values"], e2["cluster_sizes"], e2["learned_boundary"])
+        lines += ["## Experiment 4: P(bump | intersection), bumps/trials, ours (paper)", ""]
+        lines += exp4_tables(results["exp4"]["tables"])
+        lines += [f"Chosen: {chosen['mask']}, {chosen['cell']} (paper: palm, mask_and_depth); distance "
+                  f"{results['fig5']['chosen_feature']} (paper: f_c).", "",
+                  "## Experiments 3, 5, 6, 7: reach reliability", ""]
+        lines += reliability_table(results["reach_reliability"])
+    if "grasp" in results:
+        lines += ["## Experiments 8, 11, 12: grasp outcomes, ours (paper)", ""] + grasp_outcome_table(results["grasp"])
+        lines += ["## Experiment 9: aperture", ""] + exp9_table(results["exp9"])
+        lines += ["## Experiment 10: the approach criterion", "", exp10_finding(results["exp10"]), "",
+                  f"Exp 11's pre-shape offset: {results['exp11']['preshape_offset']['px']:.1f} px "
+                  f"({results['exp11']['preshape_offset']['source']}; paper: {paper.PRESHAPE_OFFSET_PX:g} px). "
+                  f"Exp 12: {results['exp12']['examples']} example grasps.", ""]
+        differ = disagreements(results["grasp"])
+        lines += [f"Agent and ground truth disagree on {len(differ)} trials"
+                  + (": " + ", ".join(f"{d['trial']} (agent {d['agent']}, truth {d['truth']})" for d in differ)
+                     if differ else "."), ""]
+    if "analysis" in results:
+        a = results["analysis"]
+        small = a["small_moves_rel_error_p50"]
+        lines += ["## Ground truth: what the agent learned, checked by Drake", "",
+                  f"- local Jacobian (eq. 12) relative error, median: {a['paper_rel_error_p50']:.2f} (the same fit with "
+                  f"true palm centres: {a['oracle_rel_error_p50']:.2f}"
+                  + (f"; small moves off the graph: {small:.2f})" if small is not None else ")"),
+                  f"- edges safe by the collision checker: chain {_pct(a['chain_edges_safe'])}, mu_e rule "
+                  f"{_pct(a['heuristic_edges_safe'])}",
+                  f"- palm mask IoU against the renderer's labels, median: {a['palm_iou_p50']:.2f}", ""]
+    lines += ["## Figures", ""] + [f"- [{label}]({path})" for path, label in FIGURES] + [""]
+    lines += ["## Stages, versions and config", "", "| stage | wall time | |", "| --- | --- | --- |"]
+    for stage, t in timings.items():
+        lines.append(f"| {stage} | {t['wall_time_s']:.0f} s | {'skipped (inputs unchanged)' if t['skipped'] else 'ran'} |")
+    lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()) + ".", "", "```yaml",
+              results["config"].rstrip(), "```", ""]
+    return "\n".join(lines)
+
+
+# ---- the paper's tables, ours beside its (shared by report.md, reach.md and grasp.md) --------------------
+def exp2_table(trajectories: int, iou_values: int, cluster_sizes: dict, boundary: float) -> list[str]:
+    p = paper.EXPERIMENT_2
+    return ["| Experiment 2 | ours | paper |", "| --- | --- | --- |",
+            f"| trajectories | {trajectories} | {p['trajectories']} |",
+            f"| IOU values | {iou_values} | {p['iou_values']} |",
+            f"| no change (typical cluster) | {cluster_sizes['no_change']} | {p['no_change']} |",
+            f"| bump (unusual cluster) | {cluster_sizes['bump']} | {p['bump']} |",
+            f"| learned IOU boundary | {boundary:.3f} | (not reported) |", ""]
+
+
+def exp4_tables(tables: dict) -> list[str]:
+    """The three 2x2 tables of P(bump | intersection), bumps/trials, ours (paper)."""
+    lines = []
+    for kind in ("palm", "hand", "edge"):
+        t, p = tables[kind], paper.EXPERIMENT_4[kind]
+        cell = lambda c, t=t, p=p: f"{t[c][0]}/{t[c][1]} ({p[c][0]}/{p[c][1]})"
+        lines += [f"| {kind} | depth meets | depth apart |", "| --- | --- | --- |",
+                  f"| mask meets | {cell('mask_and_depth')} | {cell('mask_only')} |",
+                  f"| mask apart | {cell('depth_only')} | {cell('neither')} |", ""]
+    return lines
+
+
+def reliability_table(reliability: dict) -> list[str]:
+    """Fig. 7's criteria per reach policy, with the paper's l."""
+    lines = ["| reach policy | l (bump seen at n_f) | m (seen anywhere) | r (real, ground truth) | paper (l) |",
+             "| --- | --- | --- | --- | --- |"]
+    for name in REACH_SETS:
+        r = reliability[name]
+        lines.append(f"| Exp {name[3:]}: {paper.REACH_POLICIES[name]} | {_pct(r['l'])} | {_pct(r['m'])} | "
+                     f"{_pct(r['r'])} | {_pct(paper.REACH_RELIABILITY[name])} |")
+    return lines + [""]
+
+
+def grasp_outcome_table(sets: dict) -> list[str]:
+    """The grasp outcome table of Exps 8, 11, 12 (the agent's outcomes), with the ground truth's grasps."""
+    from pps_drake.agent.grasp import OUTCOMES
+    lines = ["| trial set | grasp | weak grasp | Palmar bump | bump | miss | ground-truth grasp "
+             "| agent = truth (all / grasp or not) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, g in sets.items():
+        cells = [f"{g['outcomes'][k]:.1%} ({v:.1%})" for k, v in zip(OUTCOMES, paper.GRASP_OUTCOMES[name])]
+        lines.append(f"| {paper.GRASP_SET_TITLES[name]} | " + " | ".join(cells)
+                     + f" | {_pct(g['ground_truth_grasp_rate'])} | {g['agreement']:.0%} / {g['grasp_agreement']:.0%} |")
+    return lines + [""]
+
+
+def exp9_table(exp9: dict) -> list[str]:
+    lines = ["| aperture | reach observed | reach real (ground truth) | reflex activations | grasps |",
+             "| --- | --- | --- | --- | --- |"]
+    for a, r in exp9["apertures"].items():
+        lines.append(f"| {a} % | {_pct(r['reach_rate'])} | {_pct(r['ground_truth_reach_rate'])} | "
+                     f"{_pct(r['activation_rate'])} | {_pct(r['outcomes']['grasp'])} |")
+    return lines + ["", f"Chosen aperture {exp9['chosen_aperture']:g} % (paper: 100 %; {paper.EXPERIMENT_9}).", ""]
+
+
+def exp10_finding(exp10: dict) -> str:
+    c = exp10["criterion"]
+    return (f"From {exp10['trajectories']} trajectories ({exp10['activations']} activations): activations are "
+            f"likeliest at C = {c['motion_cosine']:g} among the hand and motion vectors and at |C| = "
+            f"{c['axis_abs_cosine']:g} with the target's axis (paper: {paper.EXPERIMENT_10}). Exp 11 plans as the "
+            "paper's agent did: n_f minimising |C(g_f, o)|, the pre-shape of eq. 15.")
+
+
+def disagreements(sets: dict) -> list[dict]:
+    """The trials where the agent's outcome and the ground truth's differ, each once."""
+    return list({d["trial"]: d for g in sets.values() for d in g["disagreements"]}.values())

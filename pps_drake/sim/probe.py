@@ -1,0 +1,34 @@
+"""The small moves off the graph, made in a kinematic world (the paper's "small moves off the graph").
+
+At a node, the agent moves each joint by +delta and -delta in turn and observes where its palm appears,
+with the palm marker held, as when the graph is built. The central differences of its own palm centres
+give J-hat (7x3, the paper's layout), with errors of second order in delta instead of the neighbourhood's
+first-order curvature over ~1 rad. It costs 14 moves and frames per node.
+"""
+import numpy as np
+
+from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
+from pps_drake.agent.perception import SelfColorModel, perceive_hand
+from pps_drake.config import RunConfig
+from pps_drake.sim.world import build_world
+
+
+class SmallMoveProber:
+    """Makes the probing moves in the kinematic world (with the marker) and perceives the palm centre."""
+
+    def __init__(self, config: RunConfig, self_model: SelfColorModel, scale: float):
+        self.world = build_world(config.world.for_babbling())
+        self.context = self.world.create_context()
+        self.model, self.perception, self.scale = self_model, config.perception, scale
+        self.frames = 0
+
+    def observe(self, q: np.ndarray) -> np.ndarray:
+        self.world.place(self.context, q)
+        rgb = self.world.port("color_image").Eval(self.context).data[:, :, :3]
+        depth = self.world.port("depth_image").Eval(self.context).data[:, :, 0]
+        self.frames += 1
+        return scaled_centers(perceive_hand(np.array(rgb), np.array(depth), self.model, self.perception).palm_center,
+                              self.scale)
+
+    def jacobian(self, q: np.ndarray, delta: float = 0.05) -> np.ndarray:
+        return central_difference_jacobian(np.asarray(q, float), self.observe, delta)
