@@ -7,20 +7,27 @@ import numpy as np
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.analysis.checks import edge_safety, perception_check
 from pps_drake.analysis.jacobians import jacobian_study
-from pps_drake.config import RunConfig, dump_config, load_run_config_text
+from pps_drake.config import RunConfig, dump_config
+from pps_drake.experiments.graph_world import graph_config
 from pps_drake.experiments.trial_world import agent_depth_scale
 from pps_drake.fileio import write_atomic, write_json
+from pps_drake.runlock import RunLock
 from pps_drake.sim.ground_truth import GroundTruth
 from pps_drake.sim.probe import SmallMoveProber
 
 
 def run_config_of(graph: PPSGraph) -> RunConfig:
     """The RunConfig the graph was babbled with (from its metadata), or the defaults."""
-    text = graph.meta.get("config")
-    return load_run_config_text(text) if text else RunConfig()
+    return graph_config(graph) or RunConfig()
 
 
 def analyze(graph_path, out_dir, perception_nodes: int = 200, probe_nodes: int = 150) -> dict:
+    """The study of the graph at `graph_path`, written to `out_dir` (held by this run while it writes)."""
+    with RunLock(out_dir):
+        return _analyze(graph_path, out_dir, perception_nodes, probe_nodes)
+
+
+def _analyze(graph_path, out_dir, perception_nodes: int, probe_nodes: int) -> dict:
     graph = PPSGraph.load(graph_path)
     config = run_config_of(graph)
     truth = GroundTruth(config.world)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from pps_drake import __version__
 from pps_drake.logs import Progress, log, setup_logging
+from pps_drake.runlock import RunLock
 
 
 def _print_result(args, table: str, data) -> None:
@@ -45,7 +46,8 @@ def _hold_meshcat(meshcat) -> None:
 def _scene(args) -> int:
     from pps_drake.config import load_world_config
     from pps_drake.scene import write_scene
-    scene = write_scene(args.out, load_world_config(args.config), seed=args.seed)
+    with RunLock(args.out):
+        scene = write_scene(args.out, load_world_config(args.config), seed=args.seed)
     _wrote(*(Path(args.out) / n for n in ("rgb.png", "depth.png", "label.png", "scene.json", "config.yaml")))
     facts = {k: scene[k] for k in ("home_q", "palm_uv_depth")}
     _print_result(args, json.dumps(facts), scene)
@@ -72,6 +74,11 @@ def side_by_side(summary: dict) -> str:
 
 
 def _babble(args) -> int:
+    with RunLock(args.out, folder=False):
+        return _babble_locked(args)
+
+
+def _babble_locked(args) -> int:
     from pps_drake.config import dump_config, load_run_config
     from pps_drake.experiments.babble import babble
     from pps_drake.fileio import write_atomic, write_json
@@ -114,6 +121,11 @@ def _trial_runner(config, graph, meshcat):
 
 
 def _reach(args) -> int:
+    with RunLock(args.out):
+        return _reach_locked(args)
+
+
+def _reach_locked(args) -> int:
     from pps_drake.agent.graph import PPSGraph
     from pps_drake.config import load_run_config
     from pps_drake.experiments.reach_experiments import ReachExperiments
@@ -127,7 +139,8 @@ def _reach(args) -> int:
     meshcat = _meshcat(args)
     workers = 1 if meshcat else args.workers
     results = ReachExperiments(config, graph, args.out, args.progress, workers,
-                               make_runner=_trial_runner(config, graph, meshcat)).run()
+                               make_runner=_trial_runner(config, graph, meshcat),
+                               allow_world_mismatch=args.allow_world_mismatch).run()
     write_reach_outputs(results, args.out, config)
     _wrote(*(Path(args.out) / n for n in ("reach.json", "reach.md", "fig5.png", "fig7.png", "config.yaml")))
     _print_result(args, reach_markdown(results), {k: results[k] for k in ("exp4", "fig5", "depth_scale_px_per_m")}
@@ -150,6 +163,11 @@ def load_results(folder: str | Path, name: str, command: str) -> dict:
 
 
 def _grasp(args) -> int:
+    with RunLock(args.out):
+        return _grasp_locked(args)
+
+
+def _grasp_locked(args) -> int:
     from pps_drake.agent.graph import PPSGraph
     from pps_drake.config import load_run_config
     from pps_drake.experiments.grasp_experiments import GraspExperiments
@@ -162,7 +180,8 @@ def _grasp(args) -> int:
     meshcat = _meshcat(args)
     workers = 1 if meshcat else args.workers
     results = GraspExperiments(config, graph, reach_results, args.out, args.progress, workers,
-                               make_runner=_trial_runner(config, graph, meshcat)).run()
+                               make_runner=_trial_runner(config, graph, meshcat),
+                               allow_world_mismatch=args.allow_world_mismatch).run()
     write_grasp_outputs(results, args.out, config)
     _wrote(*(Path(args.out) / n for n in ("grasp.json", "grasp.md", "fig9.png", "fig11.png", "fig12.png",
                                           "config.yaml")))
@@ -197,7 +216,8 @@ def _sweep(args) -> int:
 def _replay(args) -> int:
     from pps_drake.replay import replay
     meshcat = _meshcat(args)
-    seen = replay(args.folder, args.trial, args.html, show_nodes=args.nodes, meshcat=meshcat)
+    seen = replay(args.folder, args.trial, args.html, show_nodes=args.nodes, meshcat=meshcat,
+                  allow_world_mismatch=args.allow_world_mismatch)
     _wrote(f"{args.html} (open it in a browser; it needs no network)")
     print(json.dumps(seen))
     _hold_meshcat(meshcat)
@@ -244,6 +264,12 @@ def _add_meshcat(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--meshcat", action="store_true",
                         help="draw the trials live in Meshcat (its URL goes to stderr); trials then run in this "
                              "process")
+
+
+def _add_allow_world_mismatch(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--allow-world-mismatch", action="store_true",
+                        help="use a graph babbled in another world (camera, scene, home or perception settings); "
+                             "its stored percepts then do not fit this world, and the results record it")
 
 
 def _add_config_choice(parser: argparse.ArgumentParser) -> None:
@@ -296,6 +322,7 @@ def make_parser() -> argparse.ArgumentParser:
     reach.add_argument("--config", default=None, help="a RunConfig YAML file (defaults otherwise)")
     _add_workers(reach)
     _add_meshcat(reach)
+    _add_allow_world_mismatch(reach)
     _add_json(reach)
     reach.set_defaults(run=_reach)
 
@@ -311,6 +338,7 @@ def make_parser() -> argparse.ArgumentParser:
                        help="a RunConfig YAML file (default: the reach folder's config.yaml, so that seed and world match)")
     _add_workers(grasp)
     _add_meshcat(grasp)
+    _add_allow_world_mismatch(grasp)
     _add_json(grasp)
     grasp.set_defaults(run=_grasp)
 
@@ -364,6 +392,7 @@ def make_parser() -> argparse.ArgumentParser:
     replay.add_argument("--html", required=True, help="the HTML file to write")
     replay.add_argument("--nodes", action="store_true", help="draw the PPS graph's nodes (true palm points)")
     _add_meshcat(replay)
+    _add_allow_world_mismatch(replay)
     replay.set_defaults(run=_replay)
 
     info = sub.add_parser("graph-info", help="print the Experiment 1 summary of a saved graph",
@@ -382,13 +411,18 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.run(args)
     except KeyboardInterrupt:
-        args.progress.close()
-        print("\npps-drake: interrupted", file=sys.stderr)
+        args.progress.close()  # ends any bar's line first
+        print("pps-drake: interrupted (rerun the same command to resume)", file=sys.stderr)
         return 130
     except Exception as e:  # one clear line; the traceback only on request
         if os.environ.get("PPS_DRAKE_DEBUG"):
             raise
         from pps_drake.errors import PpsError
+        args.progress.close()
+        if isinstance(e, OSError):  # the filesystem said no: the user can fix it
+            where = f": {e.filename}" if e.filename else ""
+            print(f"pps-drake: error: {e.strerror or type(e).__name__}{where}", file=sys.stderr)
+            return 2
         message = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         prefix = "" if isinstance(e, PpsError) else f"{type(e).__name__}: "
         print(f"pps-drake: error: {prefix}{message}", file=sys.stderr)

@@ -283,6 +283,28 @@ def dump_config(config) -> str:
     return yaml_dump_typed(config)
 
 
+def _flatten(value, prefix: str) -> dict:
+    if dataclasses.is_dataclass(value):
+        value = dataclasses.asdict(value)
+    if isinstance(value, dict):
+        return {k: v for key, item in value.items() for k, v in _flatten(item, f"{prefix}.{key}").items()}
+    return {prefix: value}
+
+
+# What shapes a percept: a graph's stored masks, depth ranges and centres mean nothing in a world that
+# differs in any of these (the blocks and the palm marker differ between babbling and trials by design).
+PERCEPT_WORLD = ("world.camera", "world.scene", "world.home_q", "world.home_aperture", "perception")
+NOT_PERCEPT_WORLD = ("world.scene.blocks", "world.scene.palm_marker")
+
+
+def world_differences(built: RunConfig, used: RunConfig) -> list[str]:
+    """The settings that shape percepts (PERCEPT_WORLD) in which two run configs differ, by dotted name."""
+    a = {**_flatten(built.world, "world"), **_flatten(built.perception, "perception")}
+    b = {**_flatten(used.world, "world"), **_flatten(used.perception, "perception")}
+    return sorted(k for k in a.keys() | b.keys()
+                  if k.startswith(PERCEPT_WORLD) and not k.startswith(NOT_PERCEPT_WORLD) and a.get(k) != b.get(k))
+
+
 # The config sections each stage's results depend on: a change elsewhere (a later stage's settings) leaves an
 # earlier stage's checkpoint and results valid.
 STAGE_SECTIONS = {"babble": ("world", "perception", "babble"), "reach": ("world", "perception", "reach"),

@@ -41,8 +41,13 @@ def _jsonable(value):
     raise TypeError(f"cannot write {type(value).__name__} as JSON")
 
 
+def json_text(obj) -> str:
+    """The JSON text every results file is written as (numpy values as plain numbers)."""
+    return json.dumps(obj, indent=2, default=_jsonable) + "\n"
+
+
 def write_json(path: str | Path, obj) -> Path:
-    return write_atomic(path, json.dumps(obj, indent=2, default=_jsonable) + "\n")
+    return write_atomic(path, json_text(obj))
 
 
 def write_png(path: str | Path, image: np.ndarray) -> Path:

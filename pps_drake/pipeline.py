@@ -31,6 +31,7 @@ from pps_drake.errors import ConfigError
 from pps_drake.experiments.sets import GRASP_SETS, REACH_SETS
 from pps_drake.fileio import write_atomic, write_json
 from pps_drake.logs import log
+from pps_drake.runlock import RunLock
 
 STAGES = ("babble", "reach", "grasp", "analysis")
 PROFILES = ("quick", "paper")
@@ -109,6 +110,10 @@ class Pipeline:
     def run(self, until: str = "analysis") -> dict:
         if until not in STAGES:
             raise ConfigError(f"unknown stage {until!r}; choose from {', '.join(STAGES)}")
+        with RunLock(self.out):  # one writer per run folder
+            return self._run(until)
+
+    def _run(self, until: str) -> dict:
         self.out.mkdir(parents=True, exist_ok=True)
         write_atomic(self.out / "config.yaml", dump_config(self.config))
         timings = {}

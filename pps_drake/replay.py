@@ -51,9 +51,10 @@ def node_cloud(graph: PPSGraph, truth) -> PointCloud:
 
 
 def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool = False,
-           meshcat: Meshcat | None = None) -> dict:
+           meshcat: Meshcat | None = None, allow_world_mismatch: bool = False) -> dict:
     """Run the trial again with Meshcat recording; write the HTML; return what the replay saw."""
     from pps_drake.agent.policies import replay_plan
+    from pps_drake.experiments.graph_world import require_graph_world
     from pps_drake.experiments.grasp_experiments import score
     from pps_drake.experiments.trial_world import TrialWorld
     run_dir = Path(run_dir)
@@ -64,6 +65,7 @@ def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool =
         raise PpsError(f"{run_dir} lacks its config.yaml or graph.npz: replay needs a `pps-drake reproduce` folder")
     config = load_run_config(config_file)
     graph = PPSGraph.load(graph_file)
+    require_graph_world(graph, config, allow_world_mismatch, name=str(graph_file))
     meshcat = meshcat or Meshcat()
     color = config.reach.target_block
     world = TrialWorld(config, graph, [color], reflex=stage == "grasp", meshcat=meshcat)

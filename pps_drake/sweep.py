@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import multiprocessing
+import os
 import re
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -19,10 +20,11 @@ from scipy import stats
 
 from pps_drake.config import RunConfig, dump_config, load_run_config_text
 from pps_drake.errors import ConfigError, PpsError
-from pps_drake.experiments.pool import available_cores
+from pps_drake.experiments.pool import available_cores, die_with_parent
 from pps_drake.fileio import write_atomic, write_json
 from pps_drake.logs import log
 from pps_drake.report import paper
+from pps_drake.runlock import RunLock
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -126,7 +128,11 @@ def sweep_markdown(summary: dict, seeds: list[int]) -> str:
 def sweep(config: RunConfig, seeds: list[int], out: str | Path, workers: int = 0,
           scheduler: str | None = None, until: str = "analysis") -> dict:
     """Run every seed (resumably, each in DIR/seed-N) and write sweep.json and sweep.md."""
-    out = Path(out)
+    with RunLock(out):  # one sweep per folder; each seed's pipeline holds its own seed-N
+        return _sweep(config, seeds, Path(out), workers, scheduler, until)
+
+
+def _sweep(config: RunConfig, seeds: list[int], out: Path, workers: int, scheduler: str | None, until: str) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     text = dump_config(config.validate())
     write_atomic(out / "config.yaml", text)
@@ -143,7 +149,8 @@ def sweep(config: RunConfig, seeds: list[int], out: str | Path, workers: int = 0
     else:
         workers = workers or min(len(seeds), available_cores())
         # spawn, not fork: each worker builds its own Drake systems from scratch.
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
             futures = {seed: pool.submit(run_seed, text, seed, folders[seed], until) for seed in seeds}
             results = {}
             for seed, future in futures.items():

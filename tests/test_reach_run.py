@@ -108,6 +108,6 @@ def test_a_trial_record_round_trips_and_a_bad_one_is_named(tmp_path):
     assert TrialCheckpoint(tmp_path / "c.json", "reach", "fp").records == {"exp3/0": stored}
     with pytest.raises(Exception, match="belongs to another run"):
         TrialCheckpoint(tmp_path / "c.json", "grasp", "fp")  # one schema, but another stage's
-    (tmp_path / "c.json").write_text('{"schema": "pps_drake.trial-che')
-    with pytest.raises(Exception, match="unreadable"):
-        TrialCheckpoint(tmp_path / "c.json", "reach", "fp")
+    (tmp_path / "c.json").write_text('{"schema": "pps_drake.trial-che')  # damaged: set aside (tests/test_faults.py)
+    assert TrialCheckpoint(tmp_path / "c.json", "reach", "fp").records == {}
+    assert list(tmp_path.glob("c.json.damaged-*"))

@@ -233,6 +233,7 @@ class PPSGraph:
         edges = arrays["edges"].astype(np.int64)
         if edges.ndim != 2 or edges.shape[1] != 2 or (edges.size and (edges.min() < 0 or edges.max() >= n)):
             raise GraphFileError(f"graph file {path}: 'edges' must be (E, 2) indices of its {n} nodes")
+        meta = check_values(path, arrays, n, len(edges))
         return cls(q=arrays["q"], aperture=arrays["aperture"], edges=edges,
                    n_chain_edges=int(arrays["n_chain_edges"]), home=int(arrays["home"]),
                    palm_masks=arrays["palm_masks"], hand_masks=arrays["hand_masks"],
@@ -240,12 +241,47 @@ class PPSGraph:
                    hand_depth_range=arrays["hand_depth_range"].astype(float),
                    palm_center=arrays["palm_center"], hand_center=arrays["hand_center"], image_shape=shape,
                    self_model=SelfColorModel.from_arrays(arrays), home_rgb=arrays["home_rgb"],
-                   home_depth=arrays["home_depth"], meta=json.loads(str(arrays["meta"])))
+                   home_depth=arrays["home_depth"], meta=meta)
 
 
 REQUIRED = ("q", "aperture", "edges", "n_chain_edges", "home", "palm_masks", "hand_masks", "palm_depth_range",
             "hand_depth_range", "palm_center", "hand_center", "image_shape", "home_rgb", "home_depth", "meta",
             "self_moved", "self_stayed", "self_ratio")
+
+
+def check_values(path, arrays: dict, n: int, n_edges: int) -> dict:
+    """The values a graph file must hold beyond its shapes (finite angles within the stored joint limits,
+    indices in range, apertures in 0..100 %, no infinite percept); its metadata, parsed. One line if not."""
+    def bad(what: str) -> GraphFileError:
+        return GraphFileError(f"graph file {path}: {what}")
+    try:
+        meta = json.loads(str(arrays["meta"]))
+    except ValueError:
+        raise bad("'meta' is not valid JSON") from None
+    if not isinstance(meta, dict):
+        raise bad("'meta' is not a JSON object")
+    q, aperture = arrays["q"], arrays["aperture"]
+    if n < 1:
+        raise bad("it has no nodes")
+    if not (np.isfinite(q).all() and np.isfinite(aperture).all()):
+        raise bad("'q' or 'aperture' holds a value that is not finite")
+    if ((aperture < 0) | (aperture > 100)).any():
+        raise bad("'aperture' must lie within 0..100 %")
+    if not 0 <= int(arrays["home"]) < n:
+        raise bad(f"'home' is {int(arrays['home'])}, not a node index (0..{n - 1})")
+    if not 0 <= int(arrays["n_chain_edges"]) <= n_edges:
+        raise bad(f"'n_chain_edges' is {int(arrays['n_chain_edges'])}, but the file holds {n_edges} edges")
+    if "joint_lower" in meta and "joint_upper" in meta:
+        lower, upper = np.array(meta["joint_lower"], float), np.array(meta["joint_upper"], float)
+        if lower.shape != (7,) or upper.shape != (7,):
+            raise bad("the stored joint limits are not 7 values each")
+        outside = np.flatnonzero(((q < lower - 1e-9) | (q > upper + 1e-9)).any(axis=1))
+        if len(outside):
+            raise bad(f"{len(outside)} nodes (the first: {outside[0]}) lie outside the stored joint limits")
+    for key in ("palm_depth_range", "hand_depth_range", "palm_center", "hand_center"):
+        if np.isinf(arrays[key]).any():  # NaN is allowed: the palm was not seen there
+            raise bad(f"'{key}' holds an infinite value")
+    return meta
 
 
 def read_archive(path: str | Path, schema: str, required=REQUIRED) -> dict:

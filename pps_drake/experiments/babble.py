@@ -22,12 +22,18 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from pps_drake.agent.graph import PPSGraph, read_archive
+from pps_drake.agent.graph import GraphFileError, PPSGraph, read_archive
 from pps_drake.agent.perception import SelfColorModel, pack_masks, perceive_hand
 from pps_drake.config import RunConfig, dump_config, stage_fingerprint
 from pps_drake.errors import PpsError
-from pps_drake.experiments.checkpoint import check_owner
-from pps_drake.fileio import write_atomic
+from pps_drake.experiments.checkpoint import (
+    CheckpointDamaged,
+    check_owner,
+    load_checkpoint_file,
+    remove_checkpoint_file,
+    save_checkpoint_file,
+)
+from pps_drake.runlock import RunLock
 from pps_drake.sim.ground_truth import GroundTruth
 from pps_drake.sim.world import build_world, follow_path
 
@@ -115,11 +121,14 @@ def save_checkpoint(path: Path, progress: BabbleProgress, fingerprint: str) -> N
               "wall_seconds": np.array(progress.wall_seconds), **progress.arrays(), **progress.self_model.to_arrays()}
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **arrays)
-    write_atomic(path, buffer.getvalue())
+    save_checkpoint_file(path, buffer.getvalue())
 
 
 def load_checkpoint(path: Path, fingerprint: str) -> BabbleProgress:
-    arrays = read_archive(path, CHECKPOINT_SCHEMA, required=("fingerprint", "q", "rng_state"))
+    try:
+        arrays = read_archive(path, CHECKPOINT_SCHEMA, required=("fingerprint", "q", "rng_state"))
+    except GraphFileError as e:
+        raise CheckpointDamaged(str(e).rpartition(": ")[2] if ": " in str(e) else str(e)) from None
     check_owner(path, CHECKPOINT_SCHEMA, str(arrays["fingerprint"]), CHECKPOINT_SCHEMA, fingerprint)
     progress = BabbleProgress(q=list(arrays["q"]), home_rgb=arrays["home_rgb"], home_depth=arrays["home_depth"],
                               self_model=SelfColorModel.from_arrays(arrays),
@@ -146,11 +155,18 @@ def babble(config: RunConfig, out: str | Path, progress_callback: Callable[[int,
     """
     config.validate()
     out = Path(out)
-    settings, perception = config.babble, config.perception
-    world_config = config.world.for_babbling()
     fingerprint = run_fingerprint(config)
     checkpoint = checkpoint_path(out)
-    state = load_checkpoint(checkpoint, fingerprint) if checkpoint.exists() else BabbleProgress()
+    with RunLock(out, folder=False):
+        state = load_checkpoint_file(checkpoint, lambda path: load_checkpoint(path, fingerprint)) or BabbleProgress()
+        return _babble(config, out, state, fingerprint, progress_callback, stop_after)
+
+
+def _babble(config: RunConfig, out: Path, state: BabbleProgress, fingerprint: str, progress_callback,
+            stop_after: int | None) -> PPSGraph | None:
+    settings, perception = config.babble, config.perception
+    world_config = config.world.for_babbling()
+    checkpoint = checkpoint_path(out)
     started = time.perf_counter() - state.wall_seconds
 
     truth = GroundTruth(world_config)
@@ -206,5 +222,5 @@ def babble(config: RunConfig, out: str | Path, progress_callback: Callable[[int,
                                    (world_config.camera.height, world_config.camera.width), state.self_model, meta,
                                    home_rgb=state.home_rgb, home_depth=state.home_depth)
     graph.save(out)
-    checkpoint.unlink(missing_ok=True)
+    remove_checkpoint_file(checkpoint)
     return graph

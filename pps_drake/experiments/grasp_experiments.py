@@ -23,9 +23,11 @@ from pps_drake.agent.policies import replay_plan
 from pps_drake.config import RunConfig, stage_fingerprint
 from pps_drake.errors import PpsError
 from pps_drake.experiments.checkpoint import TrialCheckpoint
+from pps_drake.experiments.graph_world import require_graph_world
 from pps_drake.experiments.pool import TrialPool
 from pps_drake.experiments.runner import Exp11Choice, FixedPlan, RunnerFactory, TrialJob
 from pps_drake.experiments.sets import EXP8_SETS, GRASP_SETS, REACH_SETS
+from pps_drake.runlock import RunLock
 
 
 def job_digest(policy, aperture: float) -> str:
@@ -75,8 +77,9 @@ class GraspExperiments:
 
     def __init__(self, config: RunConfig, graph: PPSGraph, reach_results: dict, out_dir: str | Path,
                  progress: Callable[[str, int, int], None] | None = None, workers: int = 1,
-                 make_runner: Callable | None = None):
+                 make_runner: Callable | None = None, allow_world_mismatch: bool = False):
         config.validate()
+        self.world_mismatch = require_graph_world(graph, config, allow_world_mismatch)
         self.workers = workers
         self.make_runner = make_runner or RunnerFactory.of(config, graph)
         self.config, self.graph, self.reach, self.out = config, graph, reach_results, Path(out_dir)
@@ -143,8 +146,11 @@ class GraspExperiments:
 
     # ---- the experiments -------------------------------------------------------------------------------
     def run(self) -> dict:
-        with TrialPool(self.make_runner, self.workers) as self.pool:
-            return self._run()
+        with RunLock(self.out), TrialPool(self.make_runner, self.workers) as self.pool:
+            results = self._run()
+        if self.world_mismatch:  # the user allowed it: the results say so
+            results["world_mismatch_allowed"] = self.world_mismatch
+        return results
 
     def _run(self) -> dict:
         results = {}

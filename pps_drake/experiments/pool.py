@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 
@@ -29,11 +30,34 @@ def worker_count(requested: int) -> int:
 
 
 _runner: Callable | None = None  # one per worker process
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
-def _init_worker(make_runner: Callable[[], Callable]) -> None:
+def die_with_parent(parent: int, poll_seconds: float = 1.0) -> None:
+    """Make this worker process end when its parent (pid `parent`) does, however the parent ends (SIGKILL
+    too): the kernel's parent-death signal on Linux, and everywhere a daemon thread that polls the
+    parent's pid, so that no worker is ever left orphaned."""
+    import signal
+    import threading
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):  # not Linux: the thread below does it
+        pass
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_seconds)
+        os._exit(1)
+    if os.getppid() != parent:  # the parent died before we could ask
+        os._exit(1)
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
+def _init_worker(make_runner: Callable[[], Callable], parent: int) -> None:
     global _runner
     from pps_drake.logs import quiet_drake
+    die_with_parent(parent)
     quiet_drake()
     _runner = make_runner()
 
@@ -61,7 +85,7 @@ class TrialPool:
     def _executor(self) -> ProcessPoolExecutor:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_init_worker, initargs=(self.make_runner,))
+                                             initializer=_init_worker, initargs=(self.make_runner, os.getpid()))
         return self._pool
 
     def submit(self, job) -> Future:

@@ -19,10 +19,12 @@ from pps_drake.agent.perception import unpack_masks
 from pps_drake.agent.policies import plan_of
 from pps_drake.config import RunConfig, stage_fingerprint
 from pps_drake.experiments.checkpoint import TrialCheckpoint
+from pps_drake.experiments.graph_world import require_graph_world
 from pps_drake.experiments.pool import TrialPool
 from pps_drake.experiments.runner import FixedPlan, ReachChoice, RunnerFactory, TrialJob
 from pps_drake.experiments.sets import REACH_SETS
 from pps_drake.experiments.trial_world import agent_depth_scale
+from pps_drake.runlock import RunLock
 
 
 def exp2_observations(graph: PPSGraph, trajectories: list[dict], boundary: float, scale: float) -> list[dict]:
@@ -58,8 +60,9 @@ class ReachExperiments:
 
     def __init__(self, config: RunConfig, graph: PPSGraph, out_dir: str | Path,
                  progress: Callable[[str, int, int], None] | None = None, workers: int = 1,
-                 make_runner: Callable | None = None):
+                 make_runner: Callable | None = None, allow_world_mismatch: bool = False):
         self.config, self.graph, self.out = config, graph, Path(out_dir)
+        self.world_mismatch = require_graph_world(graph, config, allow_world_mismatch)
         self.workers = workers
         self.make_runner = make_runner or RunnerFactory.of(config, graph)
         self.settings = config.reach
@@ -78,8 +81,11 @@ class ReachExperiments:
         return records
 
     def run(self) -> dict:
-        with TrialPool(self.make_runner, self.workers) as pool:
-            return self._run(pool)
+        with RunLock(self.out), TrialPool(self.make_runner, self.workers) as pool:
+            results = self._run(pool)
+        if self.world_mismatch:  # the user allowed it: the results say so
+            results["world_mismatch_allowed"] = self.world_mismatch
+        return results
 
     def _run(self, pool: TrialPool) -> dict:
         graph, s, seed = self.graph, self.settings, self.config.seed
