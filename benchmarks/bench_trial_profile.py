@@ -5,7 +5,8 @@
 Runs reach trials like Exp 3's (seeded random final nodes, one seeded block, the paper profile's world)
 under cProfile, and splits the wall time into:
 
-- physics: Drake's C++ inside `Simulator.AdvanceTo` (SAP contact dynamics, geometry, the controllers);
+- physics: Drake's C++ inside `Simulator.AdvanceTo` (SAP contact dynamics, geometry, the controllers),
+  and the free-motion checks' distance queries;
 - rendering: the agent's image reads at its percept nodes (RgbdSensor, RenderEngineVtk);
 - python systems: the world's LeafSystems written in Python (the Palmar beam and reflex, the contact
   monitor, the kinematic placement), called from the simulator at every step or event;
@@ -14,6 +15,7 @@ under cProfile, and splits the wall time into:
 """
 import argparse
 import cProfile
+import dataclasses
 import json
 import pstats
 import time
@@ -36,7 +38,7 @@ def buckets(stats: pstats.Stats, wall: float) -> dict:
         if name == "_percept" and file.endswith("agent/system.py"):
             out["rendering"] += cumulative  # the image reads: the rendering they trigger
             out["agent"] -= cumulative - own
-        elif "AdvanceTo" in name:
+        elif "AdvanceTo" in name or "ComputeSignedDistancePairwise" in name:
             out["physics"] += own
         elif file.endswith(SYSTEM_FILES):
             out["python_systems"] += own
@@ -57,9 +59,13 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=4)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--reflex", action="store_true", help="the grasp stage's world (reflex on)")
+    parser.add_argument("--free-motion", choices=("kinematic", "dynamic"), default="kinematic",
+                        help="control.free_motion: free moves made kinematically (the default) or simulated")
     args = parser.parse_args()
     quiet_drake()
     config = RunConfig(seed=args.seed)
+    control = dataclasses.replace(config.world.control, free_motion=args.free_motion)
+    config = dataclasses.replace(config, world=dataclasses.replace(config.world, control=control))
     graph = PPSGraph.load(args.graph)
     world = TrialWorld(config, graph, ["red"], reflex=args.reflex)
     plans = []
@@ -76,7 +82,8 @@ def main() -> None:
     profiler.disable()
     wall = time.perf_counter() - start
     shares = buckets(pstats.Stats(profiler), wall)
-    print(json.dumps({"trials": args.trials, "reflex": args.reflex, "wall_s": round(wall, 2),
+    print(json.dumps({"trials": args.trials, "reflex": args.reflex, "free_motion": args.free_motion,
+                      "kinematic_moves": world.kinematic_moves, "wall_s": round(wall, 2),
                       "simulated_s": round(sim_time, 1), "real_time_factor": round(sim_time / wall, 2),
                       "seconds": shares, "share": {k: round(v / wall, 3) for k, v in shares.items()}}, indent=2))
 

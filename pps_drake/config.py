@@ -61,6 +61,11 @@ class ControlSettings:
     finger_kd: float = 20.0
     # Baxter's own controller compensates gravity; we model that by switching gravity off for the robot.
     robot_gravity: bool = False
+    # A trial's move that keeps every robot geometry this far from everything else is made kinematically
+    # ("kinematic"; pps_drake/sim/free_motion.py), or every move is simulated ("dynamic").
+    free_motion: str = "kinematic"
+    free_motion_margin: float = 0.05  # m
+    free_motion_step: float = 0.01  # rad: the segment is checked at most this far apart (max over joints)
 
 
 @dataclass
@@ -183,6 +188,10 @@ class WorldConfig:
         _check_len("control.arm_kp", k.arm_kp, 7)
         _check_len("control.arm_kd", k.arm_kd, 7)
         _check(all(v > 0 for v in k.arm_kp + [k.finger_kp]), "controller gains kp must be positive")
+        _check(k.free_motion in ("kinematic", "dynamic"),
+               f"control.free_motion must be 'kinematic' or 'dynamic', not {k.free_motion!r}")
+        _check(0.0 < k.free_motion_margin <= 1.0 and 0.0 < k.free_motion_step <= 0.1,
+               "control.free_motion_margin must be within (0, 1] m and free_motion_step within (0, 0.1] rad")
         a = self.agent
         _check(a.update_period > 0 and a.max_joint_speed > 0 and a.settle_tolerance > 0 and a.settle_timeout > 0,
                "agent.update_period, max_joint_speed, settle_tolerance and settle_timeout must be positive")

@@ -134,6 +134,12 @@ class Agent(LeafSystem):
         s.start, s.progress, s.arrived = s.command.copy(), 0.0, False
         s.done = s.index >= len(s.path)
 
+    def sense(self, context, node: int = -1) -> Percept:
+        """A percept now, with the arm at rest where it is (after a move the world made without the agent's
+        path-following, e.g. a kinematic one)."""
+        measured = np.array(self._proprioception.Eval(context))
+        return self._percept(context, node, measured, settled=True)
+
     def _percept(self, context, node: int, measured: np.ndarray, settled: bool) -> Percept:
         rgb = np.array(self._color.Eval(context).data[:, :, :3])
         depth = np.array(self._depth.Eval(context).data[:, :, 0])

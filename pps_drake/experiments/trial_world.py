@@ -22,6 +22,7 @@ from pps_drake.errors import PpsError
 from pps_drake.experiments.placement import sample_unoccluded_placements
 from pps_drake.experiments.records import TrialRecord
 from pps_drake.sim.camera import camera_intrinsics
+from pps_drake.sim.free_motion import FreeMotion
 from pps_drake.sim.ground_truth import GroundTruth
 from pps_drake.sim.models import HAND_BODIES
 from pps_drake.sim.palmar import PAD_BODIES
@@ -51,13 +52,23 @@ class TrialWorld:
         self.perception = config.perception
         self.settings = config.reach
         self.scale = agent_depth_scale(config, graph)
+        kinematic = self.config.control.free_motion == "kinematic"
+        self.free_motion = FreeMotion(self.world, self.config.control) if kinematic else None
+        self.kinematic_moves = 0  # moves made kinematically so far (for benchmarks)
 
     def place_blocks(self, rng: np.random.Generator, colors: list[str] | None = None) -> dict:
         return sample_unoccluded_placements(self.world, self.truth, rng, colors)
 
-    def _go(self, q: np.ndarray, aperture: float = 100.0):
-        """Move to one configuration and return the percept taken there."""
+    def _go(self, q: np.ndarray, aperture: float = 100.0, may_be_kinematic: bool = True):
+        """Move to one configuration and return the percept taken there (a free move kinematically)."""
         self.frames.clear()
+        if may_be_kinematic and self.free_motion is not None and self.free_motion.is_free(self.context, q):
+            self.free_motion.move(self.context, q)
+            agent = self.world.agent
+            agent_context = agent.GetMyMutableContextFromRoot(self.context)
+            agent.reset(agent_context, np.concatenate([q, [aperture]]))
+            self.kinematic_moves += 1
+            return agent.sense(agent_context)
         if not follow_path(self.world, self.simulator, np.concatenate([q, [aperture]])[None]):
             raise PpsError("the agent did not reach a waypoint in time")
         return self.frames[-1]
@@ -80,7 +91,7 @@ class TrialWorld:
         world.reset(self.context, home_q, aperture, poses)
         self.context.SetTime(0.0)
         self.simulator.Initialize()
-        start = self._go(home_q, aperture)
+        start = self._go(home_q, aperture, may_be_kinematic=False)  # simulated: the blocks settle as placed
         objects = perceive_objects(start.rgb, start.depth, graph.self_model, self.perception)
         hues = [o.hue for o in objects]
         initial = [o.mask for o in objects]

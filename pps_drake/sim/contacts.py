@@ -2,7 +2,6 @@
 sees them)."""
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass, field
 
 from pydrake.common.value import AbstractValue
@@ -13,19 +12,29 @@ from pydrake.systems.framework import LeafSystem
 from pps_drake.sim.models import SceneModels
 
 
-@dataclass
+@dataclass(frozen=True)
 class ContactLog:
-    """Per block colour: the robot bodies that touched it, and the first and last times of contact."""
-    touched_by: dict[str, set] = field(default_factory=dict)
+    """Per block colour: the robot bodies that touched it, and the time of the first contact.
+
+    Immutable: Drake clones a system's abstract state at every update, and an immutable log is its own
+    clone; an update that finds something new makes a new log."""
+    touched_by: dict[str, frozenset] = field(default_factory=dict)
     first_time: dict[str, float] = field(default_factory=dict)
-    last_time: dict[str, float] = field(default_factory=dict)
 
     def hand_touched(self, color: str, hand_bodies) -> bool:
-        return bool(self.touched_by.get(color, set()) & set(hand_bodies))
+        return bool(self.touched_by.get(color, frozenset()) & set(hand_bodies))
+
+    def with_touches(self, touches: list[tuple[str, str]], t: float) -> ContactLog:
+        """This log with (colour, robot body) touches at time t; itself if they are all known."""
+        if all(body in self.touched_by.get(color, ()) for color, body in touches):
+            return self
+        touched = dict(self.touched_by)
+        for color, body in touches:
+            touched[color] = touched.get(color, frozenset()) | {body}
+        return ContactLog(touched, {**{color: t for color, _ in touches}, **self.first_time})
 
     def __deepcopy__(self, memo):
-        return ContactLog({k: set(v) for k, v in self.touched_by.items()}, dict(self.first_time),
-                          dict(self.last_time))
+        return self
 
 
 class ContactMonitor(LeafSystem):
@@ -72,14 +81,9 @@ class ContactMonitor(LeafSystem):
             yield self._geometry_body.get(surface.id_M(), -1), self._geometry_body.get(surface.id_N(), -1)
 
     def _update(self, context, state) -> None:
-        touches = list(self._touches(self.get_input_port(0).Eval(context)))
-        if not touches:
-            return
-        log = copy.deepcopy(self.log(context))
-        t = context.get_time()
-        for robot, block in touches:
-            color = self._block_bodies[block]
-            log.touched_by.setdefault(color, set()).add(self._robot_bodies[robot])
-            log.first_time.setdefault(color, t)
-            log.last_time[color] = t
-        state.get_mutable_abstract_state(self._log).set_value(log)
+        touches = [(self._block_bodies[block], self._robot_bodies[robot])
+                   for robot, block in self._touches(self.get_input_port(0).Eval(context))]
+        log = self.log(context)
+        new = log.with_touches(touches, context.get_time()) if touches else log
+        if new is not log:
+            state.get_mutable_abstract_state(self._log).set_value(new)

@@ -1,0 +1,59 @@
+"""Speed work must not change the physics it keeps: trials against golden records of the code before it.
+
+`tests/data/golden_trials.json` holds six trials' records (three placements, reflex off and on; bumps
+and a clear miss) made by commit 0fb9f21, before the speed work, on the suite's small graph. With every
+move simulated (`control.free_motion: dynamic`) today's code must give them back exactly. With free
+moves made kinematically (the default), the ground truth's contact and movement must stay the same.
+"""
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pps_drake.experiments.trial_world import TrialWorld
+
+GOLDEN = json.loads((Path(__file__).parent / "data" / "golden_trials.json").read_text())
+
+
+def golden_trials(graph, config, free_motion: str) -> dict:
+    control = dataclasses.replace(config.world.control, free_motion=free_motion)
+    config = dataclasses.replace(config, world=dataclasses.replace(config.world, control=control))
+    out = {}
+    for reflex in (False, True):
+        world = TrialWorld(config, graph, ["red"], reflex=reflex)
+        for i in range(3):
+            rng = np.random.default_rng([7, 55, i])
+            poses = world.place_blocks(rng)
+            seen = np.isfinite(graph.hand_center).all(axis=1)
+            target = world.truth.project(poses["red"].translation()[None])[0][:2]
+            n_f = (int(np.flatnonzero(seen)[np.argmin(np.linalg.norm(graph.hand_center[seen, :2] - target, axis=1))])
+                   if i else int(rng.integers(graph.n_nodes)))
+            record = world.trial(poses, lambda objects, n_f=n_f: (n_f, None, {"policy": "golden"}))
+            out[f"reflex={reflex}/{i}"] = record.to_dict()
+    return json.loads(json.dumps(out, sort_keys=True, default=lambda v: np.asarray(v).tolist()))
+
+
+@pytest.fixture(scope="module")
+def graph_and_config(small_graph):
+    graph, _, config = small_graph
+    assert config.seed == 7 and graph.n_nodes == 120  # the graph the golden records were made on
+    return graph, config
+
+
+def test_every_move_simulated_gives_the_golden_records_exactly(graph_and_config):
+    assert golden_trials(*graph_and_config, "dynamic") == GOLDEN
+
+
+def test_free_moves_made_kinematically_keep_the_outcomes(graph_and_config):
+    fast = golden_trials(*graph_and_config, "kinematic")
+    assert set(fast) == set(GOLDEN)
+    for key, old in GOLDEN.items():
+        new = fast[key]
+        assert new["ground_truth"]["red"]["robot_contact"] == old["ground_truth"]["red"]["robot_contact"], key
+        assert new["ground_truth"]["red"]["moved"] == old["ground_truth"]["red"]["moved"], key
+        assert new["reflex_active_truth"] == old["reflex_active_truth"], key
+        assert new["path"] == old["path"], key
+    # How far a knocked block goes is chaotic: the agent's IOUs may differ where the block was hit (here one
+    # block ends out of view instead of pushed aside); the paper profile's comparison is in README.

@@ -1,0 +1,95 @@
+"""Two `reproduce` folders of the same seed and profile, trial by trial: did a physics change keep the outcomes?
+
+    python tools/compare_runs.py OLD_RUN NEW_RUN
+
+For every trial both runs hold under the same key (Exp 2's trajectories, Exps 3-7's evaluations, every
+grasp-stage trial), it compares the agent's outcome (reach: Fig. 7's l and m, and the truth's r; grasp:
+the five-way outcome, and the truth's) and whether the two trials followed the same plan. For every rate
+of results.json it says whether the new value lies in the 95 % binomial interval (Clopper-Pearson) of
+the old one.
+"""
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from scipy.stats import binomtest
+
+REACH_SETS = ("exp3", "exp5", "exp6", "exp7")
+
+
+def load(run: Path, stage: str) -> dict:
+    path = run / stage / f"{stage}.json"
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def reach_trials(reach: dict) -> dict:
+    out = {f"exp2/{i}": r for i, r in enumerate(reach.get("exp2", {}).get("records", []))}
+    for name in REACH_SETS:
+        out.update({f"{name}/{i}": r for i, r in enumerate(reach.get(name, {}).get("trials", []))})
+    return out
+
+
+def grasp_trials(grasp: dict) -> dict:
+    return {r["key"]: r for value in grasp.values() if isinstance(value, dict)
+            for r in value.get("records", []) if "key" in r}
+
+
+def plan(record: dict) -> str:
+    return json.dumps([record.get("path"), record.get("q_f_star"), record.get("w2"), record.get("commanded_aperture")])
+
+
+def reach_outcome(record: dict, boundary: float) -> tuple:
+    if "outcome" in record:
+        o = record["outcome"]
+        return o["l"], o["m"], o["r"]
+    return (bool(record["ious"]) and min(record["ious"]) < boundary,)  # Exp 2: was any block bumped
+
+
+def rate_check(old: float, new: float, n: int) -> dict:
+    k = round(old * n)
+    low, high = binomtest(k, n).proportion_ci(0.95)
+    return {"old": old, "new": new, "n": n, "interval": [round(low, 4), round(high, 4)], "inside": low <= new <= high}
+
+
+def compare(old_run: Path, new_run: Path) -> dict:
+    old_reach, new_reach = load(old_run, "reach"), load(new_run, "reach")
+    boundary = old_reach.get("exp2", {}).get("learned_boundary", 0.5)
+    sections = {}
+    for stage, trials, outcome in (
+            ("reach", reach_trials, lambda r: reach_outcome(r, boundary)),
+            ("grasp", grasp_trials, lambda r: (r["grasp"]["agent"], r["grasp"]["truth"]))):
+        old, new = trials(load(old_run, stage)), trials(load(new_run, stage))
+        both = sorted(set(old) & set(new))
+        same_plan = [k for k in both if plan(old[k]) == plan(new[k])]
+        differ = [k for k in same_plan if outcome(old[k]) != outcome(new[k])]
+        sections[stage] = {"trials_old": len(old), "trials_new": len(new), "in_both": len(both),
+                           "same_plan": len(same_plan), "same_outcome": len(same_plan) - len(differ),
+                           "identical_fraction": round((len(same_plan) - len(differ)) / max(len(same_plan), 1), 4),
+                           "differ": {k: {"old": outcome(old[k]), "new": outcome(new[k])} for k in differ}}
+    rates = {}
+    for name in REACH_SETS:
+        if name in old_reach and name in new_reach:
+            n = len(old_reach[name]["trials"])
+            for c in "lmr":
+                rates[f"{name}.{c}"] = rate_check(old_reach[name]["reliability"][c], new_reach[name]["reliability"][c], n)
+    old_grasp, new_grasp = load(old_run, "grasp"), load(new_run, "grasp")
+    for name, value in old_grasp.items():
+        if isinstance(value, dict) and "outcomes" in value and name in new_grasp:
+            for outcome, share in value["outcomes"].items():
+                rates[f"{name}.{outcome}"] = rate_check(share, new_grasp[name]["outcomes"][outcome], value["trials"])
+    return {"stages": sections, "rates": rates, "rates_inside": sum(r["inside"] for r in rates.values()),
+            "rates_total": len(rates)}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("old", type=Path)
+    parser.add_argument("new", type=Path)
+    args = parser.parse_args()
+    print(json.dumps(compare(args.old, args.new), indent=2, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
