@@ -61,9 +61,10 @@ class ControlSettings:
     finger_kd: float = 20.0
     # Baxter's own controller compensates gravity; we model that by switching gravity off for the robot.
     robot_gravity: bool = False
-    # A trial's move that keeps every robot geometry this far from everything else is made kinematically
-    # ("kinematic"; pps_drake/sim/free_motion.py), or every move is simulated ("dynamic").
-    free_motion: str = "kinematic"
+    # "dynamic": every move of a trial is simulated. "kinematic": a move that keeps every robot geometry
+    # free_motion_margin from everything else is made kinematically (pps_drake/sim/free_motion.py): about
+    # 6x faster trials, not yet validated on the paper profile, so not the default.
+    free_motion: str = "dynamic"
     free_motion_margin: float = 0.05  # m
     free_motion_step: float = 0.01  # rad: the segment is checked at most this far apart (max over joints)
 

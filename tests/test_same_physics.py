@@ -3,7 +3,8 @@
 `tests/data/golden_trials.json` holds six trials' records (three placements, reflex off and on; bumps
 and a clear miss) made by commit 0fb9f21, before the speed work, on the suite's small graph. With every
 move simulated (`control.free_motion: dynamic`) today's code must give them back exactly. With free
-moves made kinematically (the default), the ground truth's contact and movement must stay the same.
+moves made kinematically (`free_motion: kinematic`), the ground truth's contact and movement must stay
+the same.
 """
 import dataclasses
 import json

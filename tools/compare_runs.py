@@ -3,7 +3,7 @@
     python tools/compare_runs.py OLD_RUN NEW_RUN
 
 For every trial both runs hold under the same key (Exp 2's trajectories, Exps 3-7's evaluations, every
-grasp-stage trial), it compares the agent's outcome (reach: Fig. 7's l and m, and the truth's r; grasp:
+grasp-stage trial; an unfinished stage's trials are read from its checkpoint), it compares the agent's outcome (reach: Fig. 7's l and m, and the truth's r; grasp:
 the five-way outcome, and the truth's) and whether the two trials followed the same plan. For every rate
 of results.json it says whether the new value lies in the 95 % binomial interval (Clopper-Pearson) of
 the old one.
@@ -23,6 +23,24 @@ def load(run: Path, stage: str) -> dict:
     return json.loads(path.read_text()) if path.is_file() else {}
 
 
+def checkpointed(run: Path, stage: str) -> dict:
+    """The trials of an unfinished stage, from its checkpoint (this layout's flat keys, or the older
+    {set: list or {index: record}} form)."""
+    path = run / stage / f"{stage}.checkpoint.json"
+    if not path.is_file():
+        return {}
+    records = json.loads(path.read_text())["records"]
+    out = {}
+    for key, value in records.items():
+        if isinstance(value, list):
+            out.update({f"{key}/{i}": r for i, r in enumerate(value)})
+        elif "/" in key:
+            out[key] = value
+        else:
+            out.update({f"{key}/{i}": r for i, r in value.items()})
+    return out
+
+
 def reach_trials(reach: dict) -> dict:
     out = {f"exp2/{i}": r for i, r in enumerate(reach.get("exp2", {}).get("records", []))}
     for name in REACH_SETS:
@@ -40,10 +58,14 @@ def plan(record: dict) -> str:
 
 
 def reach_outcome(record: dict, boundary: float) -> tuple:
+    """Fig. 7's l, m, r where scored; for Exp 2, each block's bump as the agent sees it (IOU under the
+    boundary) and as the truth has it (contact that moved it)."""
     if "outcome" in record:
         o = record["outcome"]
         return o["l"], o["m"], o["r"]
-    return (bool(record["ious"]) and min(record["ious"]) < boundary,)  # Exp 2: was any block bumped
+    truth = record["ground_truth"]
+    return (tuple(v < boundary for v in record["ious"]),
+            tuple(truth[c]["robot_contact"] and truth[c]["moved"] for c in sorted(truth)))
 
 
 def rate_check(old: float, new: float, n: int) -> dict:
@@ -54,12 +76,13 @@ def rate_check(old: float, new: float, n: int) -> dict:
 
 def compare(old_run: Path, new_run: Path) -> dict:
     old_reach, new_reach = load(old_run, "reach"), load(new_run, "reach")
-    boundary = old_reach.get("exp2", {}).get("learned_boundary", 0.5)
+    boundary = old_reach.get("exp2", {}).get("learned_boundary", 0.5)  # 0.5: about the learned ones, if unfinished
     sections = {}
     for stage, trials, outcome in (
             ("reach", reach_trials, lambda r: reach_outcome(r, boundary)),
             ("grasp", grasp_trials, lambda r: (r["grasp"]["agent"], r["grasp"]["truth"]))):
-        old, new = trials(load(old_run, stage)), trials(load(new_run, stage))
+        old = trials(load(old_run, stage)) or checkpointed(old_run, stage)
+        new = trials(load(new_run, stage)) or checkpointed(new_run, stage)
         both = sorted(set(old) & set(new))
         same_plan = [k for k in both if plan(old[k]) == plan(new[k])]
         differ = [k for k in same_plan if outcome(old[k]) != outcome(new[k])]

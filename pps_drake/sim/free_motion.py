@@ -19,6 +19,12 @@ from pydrake.geometry import GeometryId
 from pps_drake.config import ControlSettings
 from pps_drake.sim.models import robot_joints
 
+# A block standing on the table never comes fully to rest under SAP here: it sinks by about 0.1 mm/s and
+# rocks at up to 0.15 rad/s and 8 mm/s (measured over 4 s, untouched). A block that was hit moves far
+# faster. Below these speeds a block counts as at rest.
+REST_LINEAR = 0.02  # m/s
+REST_ANGULAR = 0.3  # rad/s
+
 
 class FreeMotion:
     """Decides whether a move is free and makes it kinematically, in a dynamic world's context."""
@@ -36,7 +42,11 @@ class FreeMotion:
         self._blocks = list(models.blocks.values())
 
     def _blocks_at_rest(self, plant_context) -> bool:
-        return all(np.abs(self.world.plant.GetVelocities(plant_context, b)).max() < 1e-3 for b in self._blocks)
+        for block in self._blocks:
+            v = self.world.plant.GetVelocities(plant_context, block)  # [angular (3), linear (3)]
+            if np.abs(v[:3]).max() > REST_ANGULAR or np.abs(v[3:]).max() > REST_LINEAR:
+                return False
+        return True
 
     def is_free(self, context, q_to: np.ndarray) -> bool:
         """Can the arm go from where it is to q_to (7,) without anything of the robot coming within the
