@@ -24,7 +24,8 @@ def main() -> None:
     args = parser.parse_args()
     out = Path(args.out or tempfile.mkdtemp(prefix="pps-reproduce-"))
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "pps_drake.cli", "reproduce", "--profile", args.profile,
+    script = Path(sys.executable).with_name("pps-drake")  # the installed one, not the checkout's source
+    subprocess.run([str(script), "reproduce", "--profile", args.profile,
                     "--workers", args.workers, "--out", str(out)],
                    check=True, stdout=subprocess.DEVNULL)
     total = time.perf_counter() - start

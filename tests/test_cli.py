@@ -3,6 +3,7 @@ import json
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -11,8 +12,8 @@ from pps_drake.config import dump_config
 
 
 def run(*args, **kwargs):
-    exe = shutil.which("pps-drake")
-    command = [exe, *args] if exe else [sys.executable, "-m", "pps_drake.cli", *args]
+    exe = shutil.which("pps-drake") or str(Path(sys.executable).with_name("pps-drake"))  # the installed script
+    command = [exe, *args]
     return subprocess.run(command, capture_output=True, text=True, timeout=300, **kwargs)
 
 

@@ -42,8 +42,10 @@ analysis:
 
 
 def command(*args: str) -> list[str]:
-    exe = shutil.which("pps-drake")
-    return [exe, *args] if exe else [sys.executable, "-m", "pps_drake.cli", *args]
+    """The installed console script (beside this interpreter when its venv is not on PATH, as in CI;
+    `python -m` from the checkout would import the source tree, where analysis/ is not inside)."""
+    beside = Path(sys.executable).with_name("pps-drake")
+    return [shutil.which("pps-drake") or str(beside), *args]
 
 
 def run(*args: str, **kwargs) -> subprocess.CompletedProcess:

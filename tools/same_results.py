@@ -20,7 +20,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def reproduce(python: Path, out: Path) -> subprocess.Popen:
-    command = [str(python), "-m", "pps_drake.cli", "-q", "reproduce", "--profile", "quick", "--workers", "1",
+    command = [str(python.with_name("pps-drake")), "reproduce", "--profile", "quick", "--workers", "1",
                "--out", str(out)]
     return subprocess.Popen(command, stdout=subprocess.DEVNULL)
 

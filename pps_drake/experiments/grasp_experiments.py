@@ -113,9 +113,8 @@ class GraspExperiments:
         for key, i, policy, aperture in trials:
             digest = job_digest(policy, aperture)
             saved = self.records.get(key)
-            # A saved trial is reused only if it was run for the same plan or policy (records from before
-            # digests were kept are taken as they are).
-            if saved is not None and saved.setdefault("job", digest) == digest:
+            # A saved trial is reused only if it was run for the same plan or policy.
+            if saved is not None and saved.get("job") == digest:
                 saved["grasp"] = self._score(saved)  # scored again from what was recorded
                 continue
             todo.append(TrialJob(key, (self.config.seed, 1, i), (self.color,), True, policy, aperture,

@@ -16,7 +16,7 @@ from pps_drake.agent import reach
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.grasp import return_intersections
 from pps_drake.agent.perception import depth_range, iou, object_mask_by_hue, pack_masks, perceive_objects
-from pps_drake.agent.policies import Plan, plan_of
+from pps_drake.agent.policies import plan_of
 from pps_drake.config import RunConfig
 from pps_drake.errors import PpsError
 from pps_drake.experiments.placement import sample_unoccluded_placements
@@ -73,9 +73,6 @@ class TrialWorld:
             raise PpsError("the agent did not reach a waypoint in time")
         return self.frames[-1]
 
-    def plan(self, choice) -> Plan:
-        return plan_of(self.graph, choice)
-
     def trial(self, poses: dict, choose: Callable, aperture: float = 100.0) -> TrialRecord:
         """One trajectory: perceive at home, let `choose(objects)` plan it (a `Plan`, or (n_f, q_f*, info)),
         go, and return home the way it came.
@@ -95,7 +92,7 @@ class TrialWorld:
         objects = perceive_objects(start.rgb, start.depth, graph.self_model, self.perception)
         hues = [o.hue for o in objects]
         initial = [o.mask for o in objects]
-        plan = self.plan(choose(objects))
+        plan = plan_of(graph, choose(objects))
         waypoints, nodes = plan.waypoints(graph)
         last = len(waypoints)
         skip, occlusions = 0, 0
