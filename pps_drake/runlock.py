@@ -39,7 +39,7 @@ class RunLock:
         self._fd: int | None = None
 
     def __enter__(self) -> RunLock:
-        key = self.path.resolve()
+        key = self._key = self.path.resolve()
         if RunLock._held.get(key):
             RunLock._held[key] += 1
             return self
@@ -76,7 +76,7 @@ class RunLock:
         return self
 
     def __exit__(self, *exc) -> None:
-        key = self.path.resolve()
+        key = self._key  # as taken: the path may resolve otherwise by now
         RunLock._held[key] -= 1
         if RunLock._held[key] or self._fd is None:
             return
