@@ -61,10 +61,11 @@ class ControlSettings:
     finger_kd: float = 20.0
     # Baxter's own controller compensates gravity; we model that by switching gravity off for the robot.
     robot_gravity: bool = False
-    # "dynamic": every move of a trial is simulated. "kinematic": a move that keeps every robot geometry
-    # free_motion_margin from everything else is made kinematically (pps_drake/sim/free_motion.py): about
-    # 6x faster trials, not yet validated on the paper profile, so not the default.
-    free_motion: str = "dynamic"
+    # "kinematic": a move that keeps every robot geometry free_motion_margin from everything else, while
+    # the blocks rest, is made without the contact dynamics (pps_drake/sim/free_motion.py); about 4-6x
+    # faster trials, with the same outcomes on the paper profile (docs/experiments.md). "dynamic": every
+    # move is simulated, as before.
+    free_motion: str = "kinematic"
     free_motion_margin: float = 0.05  # m
     free_motion_step: float = 0.01  # rad: the segment is checked at most this far apart (max over joints)
 

@@ -184,6 +184,7 @@ def _read(path: Path) -> dict | None:
 
 def collect_results(out: Path, config: RunConfig) -> dict:
     """Every figure the report shows, from the stages' own result files (those that have run)."""
+    from pps_drake.report.tables import exp4_meet_rates, placements_with_candidates
     results: dict = {"seed": config.seed, "config": dump_config(config)}
     summary = _read(out / "graph.summary.json")
     if summary:  # its wall time goes to stages.json: results.json holds only what the seed and config decide
@@ -194,12 +195,15 @@ def collect_results(out: Path, config: RunConfig) -> dict:
         results["exp2"] = {k: e2[k] for k in ("trajectories", "cluster_sizes", "centroids", "learned_boundary",
                                              "separated")}
         results["exp2"]["iou_values"] = len(e2["iou_values"])
-        results["exp4"] = reach["exp4"]
+        results["exp4"] = {**reach["exp4"], **exp4_meet_rates(reach["exp4"]["tables"])}
+        results["exp5"] = {"placements_with_candidates": placements_with_candidates(reach["exp5"]["trials"]),
+                           "placements": len(reach["exp5"]["trials"])}
         results["fig5"] = {k: reach["fig5"][k] for k in ("thresholds", "table", "chosen_feature")}
         results["reach_reliability"] = {n: reach[n]["reliability"] for n in REACH_SETS}
+        results["reach_trials"] = {n: len(reach[n]["trials"]) for n in REACH_SETS}
     grasp = _read(out / "grasp" / "grasp.json")
     if grasp:
-        results["grasp"] = {n: {k: grasp[n][k] for k in ("outcomes", "ground_truth_grasp_rate", "activation_rate",
+        results["grasp"] = {n: {k: grasp[n][k] for k in ("trials", "outcomes", "ground_truth_grasp_rate", "activation_rate",
                                                          "agreement", "grasp_agreement", "disagreements")} for n in GRASP_SETS}
         results["exp9"] = grasp["exp9"]
         results["exp10"] = {k: grasp["exp10"][k] for k in ("criterion", "trajectories", "activations", "agrees_with_paper")}

@@ -24,6 +24,7 @@ from pps_drake.experiments.pool import available_cores, die_with_parent
 from pps_drake.fileio import write_atomic, write_json
 from pps_drake.logs import log
 from pps_drake.report import paper
+from pps_drake.report.uncertainty import against, binomial_interval, count_of
 from pps_drake.runlock import RunLock
 
 
@@ -58,6 +59,10 @@ def metrics(results: dict) -> dict[str, float]:
         out["exp2.trajectories"] = results["exp2"]["trajectories"]
         out["exp2.bump"] = results["exp2"]["cluster_sizes"]["bump"]
         out["exp2.learned_boundary"] = results["exp2"]["learned_boundary"]
+    for kind, rates in results.get("exp4", {}).get("meet_rates", {}).items():
+        out.update({f"exp4.{kind}.{test}_meets": value for test, value in rates.items()})
+    if "exp5" in results:
+        out["exp5.placements_with_candidates"] = results["exp5"]["placements_with_candidates"]
     for name, r in results.get("reach_reliability", {}).items():
         for criterion, value in r.items():
             out[f"reach.{name}.{criterion}"] = value
@@ -86,6 +91,11 @@ def paper_value(name: str) -> float | None:
         from pps_drake.agent.grasp import OUTCOMES
         if parts[2] in OUTCOMES:
             return paper.GRASP_OUTCOMES[parts[1]][OUTCOMES.index(parts[2])]
+    if parts[0] == "exp4" and parts[2].endswith("_meets"):
+        from pps_drake.report.tables import paper_meet_rates
+        return paper_meet_rates()["meet_rates"][parts[1]][parts[2].removesuffix("_meets")]
+    if name == "exp5.placements_with_candidates":
+        return paper.EXPERIMENT_5_PLACEMENTS_WITH_CANDIDATES
     if name == "exp2.trajectories":
         return paper.EXPERIMENT_2["trajectories"]
     if name == "exp2.bump":
@@ -95,8 +105,29 @@ def paper_value(name: str) -> float | None:
     return None
 
 
-def spread(per_seed: dict[int, dict[str, float]]) -> dict:
-    """Mean, 95 % confidence interval (Student's t over seeds) and per-seed values of every figure."""
+def trial_counts(results: dict) -> dict[str, int]:
+    """The number of trials behind each rate of `metrics` (for a pooled binomial interval)."""
+    out: dict[str, int] = {}
+    for name, n in results.get("reach_trials", {}).items():
+        out.update({f"reach.{name}.{criterion}": n for criterion in results["reach_reliability"][name]})
+    for name, g in results.get("grasp", {}).items():
+        if "trials" in g:
+            out.update({f"grasp.{name}.{outcome}": g["trials"] for outcome in g["outcomes"]})
+            out[f"grasp.{name}.ground_truth_grasp"] = out[f"grasp.{name}.agreement"] = g["trials"]
+    for aperture, r in results.get("exp9", {}).get("apertures", {}).items():
+        if "trials" in r:
+            out[f"exp9.{aperture}.activation_rate"] = r["trials"]
+    if "exp4" in results and "observations" in results["exp4"]:
+        out.update({f"exp4.{kind}.{test}_meets": results["exp4"]["observations"]
+                    for kind, rates in results["exp4"]["meet_rates"].items() for test in rates})
+    return out
+
+
+def spread(per_seed: dict[int, dict[str, float]], counts: dict[int, dict[str, int]] | None = None) -> dict:
+    """Mean, 95 % confidence interval (Student's t over seeds) and per-seed values of every figure; for a
+    rate with its trial counts, also the pooled rate over all seeds' trials with its 95 % binomial
+    interval (Wilson), and where the paper's figure lies against that interval."""
+    counts = counts or {}
     names = sorted({k for m in per_seed.values() for k in m})
     out = {}
     for name in names:
@@ -108,19 +139,36 @@ def spread(per_seed: dict[int, dict[str, float]]) -> dict:
             interval = [mean - half, mean + half]
         else:
             interval = None
+        trials = [counts.get(seed, {}).get(name) for seed in values]
+        is_rate = bool(values) and all(trials)
+        if is_rate and interval is not None:  # a rate's interval stays within [0, 1]
+            interval = [max(0.0, interval[0]), min(1.0, interval[1])]
         out[name] = {"mean": mean, "ci95": interval, "per_seed": {str(s): v for s, v in values.items()},
                      "paper": paper_value(name)}
+        if is_rate:
+            successes = sum(count_of(v, n) for v, n in zip(values.values(), trials))
+            pooled = binomial_interval(successes, sum(trials))
+            out[name]["pooled"] = {"successes": successes, "trials": sum(trials),
+                                   "rate": successes / sum(trials), "ci95": list(pooled),
+                                   "paper_against": against(out[name]["paper"], pooled)}
     return out
 
 
 def sweep_markdown(summary: dict, seeds: list[int]) -> str:
     lines = [f"# Sweep over seeds {', '.join(map(str, seeds))}: mean and 95 % confidence interval", "",
-             "The paper reports one run (40 trials per evaluation); we report the spread over seeds.", "",
-             "| figure | mean | 95 % CI | paper | per seed |", "| --- | --- | --- | --- | --- |"]
+             "The paper reports one run (40 trials per evaluation); we report the spread over seeds: the mean "
+             "with its 95 % interval over seeds (Student's t), and for a rate the pooled rate of every seed's "
+             "trials with its 95 % binomial interval (Wilson), and where the paper's figure lies against it.", "",
+             "| figure | mean | 95 % CI (seeds) | pooled [95 % binomial] | paper | paper against pooled | per seed |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
     for name, s in summary.items():
         ci = "n/a" if s["ci95"] is None else f"[{s['ci95'][0]:.3g}, {s['ci95'][1]:.3g}]"
         theirs = "" if s["paper"] is None else f"{s['paper']:.3g}"
-        lines.append(f"| {name} | {s['mean']:.3g} | {ci} | {theirs} | "
+        pooled = s.get("pooled")
+        cell = "" if pooled is None else (f"{pooled['rate']:.3g} [{pooled['ci95'][0]:.3g}, {pooled['ci95'][1]:.3g}] "
+                                          f"({pooled['successes']}/{pooled['trials']})")
+        lines.append(f"| {name} | {s['mean']:.3g} | {ci} | {cell} | {theirs} | "
+                     f"{'' if pooled is None else pooled['paper_against']} | "
                      + ", ".join(f"{v:.3g}" for v in s["per_seed"].values()) + " |")
     return "\n".join(lines) + "\n"
 
@@ -156,7 +204,8 @@ def _sweep(config: RunConfig, seeds: list[int], out: Path, workers: int, schedul
             for seed, future in futures.items():
                 results[seed] = future.result()
                 log.info(f"seed {seed}: done")
-    summary = spread({seed: metrics(r) for seed, r in results.items()})
+    summary = spread({seed: metrics(r) for seed, r in results.items()},
+                     {seed: trial_counts(r) for seed, r in results.items()})
     write_json(out / "sweep.json", {"seeds": seeds, "figures": summary})
     write_atomic(out / "sweep.md", sweep_markdown(summary, seeds))
     return summary

@@ -3,7 +3,8 @@
     python tools/compare_runs.py OLD_RUN NEW_RUN
 
 For every trial both runs hold under the same key (Exp 2's trajectories, Exps 3-7's evaluations, every
-grasp-stage trial; an unfinished stage's trials are read from its checkpoint), it compares the agent's outcome (reach: Fig. 7's l and m, and the truth's r; grasp:
+grasp-stage trial with Exp 9's apertures and Exp 12's w2 searches; read from each stage's checkpoint and
+its results file), it compares the agent's outcome (reach: Fig. 7's l and m, and the truth's r; grasp:
 the five-way outcome, and the truth's) and whether the two trials followed the same plan. For every rate
 of results.json it says whether the new value lies in the 95 % binomial interval (Clopper-Pearson) of
 the old one.
@@ -81,8 +82,10 @@ def compare(old_run: Path, new_run: Path) -> dict:
     for stage, trials, outcome in (
             ("reach", reach_trials, lambda r: reach_outcome(r, boundary)),
             ("grasp", grasp_trials, lambda r: (r["grasp"]["agent"], r["grasp"]["truth"]))):
-        old = trials(load(old_run, stage)) or checkpointed(old_run, stage)
-        new = trials(load(new_run, stage)) or checkpointed(new_run, stage)
+        # the checkpoint holds every trial run (Exp 9's apertures and Exp 12's w2 searches too); a
+        # finished stage's file, the trials it reports
+        old = {**checkpointed(old_run, stage), **trials(load(old_run, stage))}
+        new = {**checkpointed(new_run, stage), **trials(load(new_run, stage))}
         both = sorted(set(old) & set(new))
         same_plan = [k for k in both if plan(old[k]) == plan(new[k])]
         differ = [k for k in same_plan if outcome(old[k]) != outcome(new[k])]
@@ -101,6 +104,14 @@ def compare(old_run: Path, new_run: Path) -> dict:
         if isinstance(value, dict) and "outcomes" in value and name in new_grasp:
             for outcome, share in value["outcomes"].items():
                 rates[f"{name}.{outcome}"] = rate_check(share, new_grasp[name]["outcomes"][outcome], value["trials"])
+    new_apertures = new_grasp.get("exp9", {}).get("apertures", {})
+    for aperture, value in old_grasp.get("exp9", {}).get("apertures", {}).items():
+        if aperture in new_apertures:
+            for outcome, share in value["outcomes"].items():
+                rates[f"exp9.{aperture}.{outcome}"] = rate_check(share, new_apertures[aperture]["outcomes"][outcome],
+                                                                value["trials"])
+            rates[f"exp9.{aperture}.activation_rate"] = rate_check(
+                value["activation_rate"], new_apertures[aperture]["activation_rate"], value["trials"])
     return {"stages": sections, "rates": rates, "rates_inside": sum(r["inside"] for r in rates.values()),
             "rates_total": len(rates)}
 

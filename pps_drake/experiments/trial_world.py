@@ -68,7 +68,8 @@ class TrialWorld:
             agent_context = agent.GetMyMutableContextFromRoot(self.context)
             agent.reset(agent_context, np.concatenate([q, [aperture]]))
             self.kinematic_moves += 1
-            return agent.sense(agent_context)
+            self.frames.append(agent.sense(agent_context))  # the percept, as a simulated move delivers it
+            return self.frames[-1]
         if not follow_path(self.world, self.simulator, np.concatenate([q, [aperture]])[None]):
             raise PpsError("the agent did not reach a waypoint in time")
         return self.frames[-1]

@@ -26,7 +26,7 @@ world:
     finger_kp: 2000.0
     finger_kd: 20.0
     robot_gravity: false
-    free_motion: dynamic
+    free_motion: kinematic
     free_motion_margin: 0.05
     free_motion_step: 0.01
   agent:

@@ -23,6 +23,7 @@ EXPERIMENT_4 = {  # [bumps, trajectories] per cell
     "edge": {"mask_and_depth": [12, 20], "mask_only": [8, 75], "depth_only": [1, 87], "neither": [0, 124]},
     "chosen": {"mask": "palm", "cell": "mask_and_depth"},
 }
+EXPERIMENT_5_PLACEMENTS_WITH_CANDIDATES = 39  # "Experiment 5 results": 39 of 40 placements have a candidate
 REACH_RELIABILITY = {"exp3": 0.20, "exp5": 0.525, "exp6": 0.775, "exp7": 1.00}
 REACH_POLICIES = {"exp3": "random node n_f (baseline)", "exp5": "random candidate final node",
                   "exp6": "candidate closest to the target", "exp7": "closest candidate, adjusted by the local Jacobian"}

@@ -12,10 +12,13 @@ from pps_drake.report.paper import REACH_RELIABILITY
 from pps_drake.report.tables import (
     disagreements,
     exp2_table,
+    exp4_meet_rates,
     exp4_tables,
     exp9_table,
     exp10_finding,
     grasp_outcome_table,
+    meet_rate_table,
+    placements_with_candidates,
     reliability_table,
 )
 
@@ -27,10 +30,13 @@ def reach_markdown(results: dict) -> str:
     lines += exp2_table(e2["trajectories"], len(e2["iou_values"]), e2["cluster_sizes"], e2["learned_boundary"])
     lines += ["Experiment 4: P(bump | intersections) as bumps/trials, ours (paper).", ""]
     lines += exp4_tables(results["exp4"]["tables"])
+    lines += meet_rate_table({**results["exp4"], **exp4_meet_rates(results["exp4"]["tables"])},
+                             placements_with_candidates(results["exp5"]["trials"]), len(results["exp5"]["trials"]))
     lines += [f"Chosen property: {chosen['mask']}, {chosen['cell']} (paper: palm, mask_and_depth). "
               f"Chosen distance (Fig. 5): {results['fig5']['chosen_feature']} (paper: f_c). "
               f"Depth scale: {results['depth_scale_px_per_m']:.1f} px per metre.", ""]
-    lines += reliability_table({name: results[name]["reliability"] for name in REACH_SETS})
+    lines += reliability_table({name: results[name]["reliability"] for name in REACH_SETS},
+                               {name: len(results[name]["trials"]) for name in REACH_SETS})
     return "\n".join(lines)
 
 

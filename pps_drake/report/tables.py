@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pps_drake.experiments.sets import REACH_SETS
 from pps_drake.report import paper
+from pps_drake.report.uncertainty import against, binomial_interval, count_of, rate_cell
 
 FIGURES = [("graph.fig3a.png", "Fig. 3(a): palm centres of the nodes (agent's percepts)"),
            ("graph.fig3b.png", "Fig. 3(b): true palm points (ground truth)"),
@@ -35,10 +36,12 @@ def report_markdown(results: dict, timings: dict, versions: dict) -> str:
         lines += exp2_table(e2["trajectories"], e2["iou_values"], e2["cluster_sizes"], e2["learned_boundary"])
         lines += ["## Experiment 4: P(bump | intersection), bumps/trials, ours (paper)", ""]
         lines += exp4_tables(results["exp4"]["tables"])
+        lines += meet_rate_table(results["exp4"], results["exp5"]["placements_with_candidates"],
+                                 results["exp5"]["placements"])
         lines += [f"Chosen: {chosen['mask']}, {chosen['cell']} (paper: palm, mask_and_depth); distance "
                   f"{results['fig5']['chosen_feature']} (paper: f_c).", "",
                   "## Experiments 3, 5, 6, 7: reach reliability", ""]
-        lines += reliability_table(results["reach_reliability"])
+        lines += reliability_table(results["reach_reliability"], results["reach_trials"])
     if "grasp" in results:
         lines += ["## Experiments 8, 11, 12: grasp outcomes, ours (paper)", ""] + grasp_outcome_table(results["grasp"])
         lines += ["## Experiment 9: aperture", ""] + exp9_table(results["exp9"])
@@ -92,35 +95,89 @@ def exp4_tables(tables: dict) -> list[str]:
     return lines
 
 
-def reliability_table(reliability: dict) -> list[str]:
-    """Fig. 7's criteria per reach policy, with the paper's l."""
-    lines = ["| reach policy | l (bump seen at n_f) | m (seen anywhere) | r (real, ground truth) | paper (l) |",
-             "| --- | --- | --- | --- | --- |"]
-    for name in REACH_SETS:
-        r = reliability[name]
-        lines.append(f"| Exp {name[3:]}: {paper.REACH_POLICIES[name]} | {_pct(r['l'])} | {_pct(r['m'])} | "
-                     f"{_pct(r['r'])} | {_pct(paper.REACH_RELIABILITY[name])} |")
+def exp4_meet_rates(tables: dict) -> dict:
+    """Exp 4's observations (one per Exp 2 trajectory and block) and, for the palm, the hand and the swept
+    edge, the fraction where the final node's stored mask meets the block's, and where its depth range does
+    (from the 2x2 tables of [bumps, observations]; the paper's palm mask: 39 of 306)."""
+    rates, observations = {}, 0
+    for kind, t in tables.items():
+        observations = sum(t[cell][1] for cell in ("mask_and_depth", "mask_only", "depth_only", "neither"))
+        n = max(observations, 1)
+        rates[kind] = {"mask": (t["mask_and_depth"][1] + t["mask_only"][1]) / n,
+                       "depth": (t["mask_and_depth"][1] + t["depth_only"][1]) / n}
+    return {"meet_rates": rates, "observations": observations}
+
+
+def paper_meet_rates() -> dict:
+    """The paper's Exp 4 meet rates, from its own tables."""
+    return exp4_meet_rates({k: v for k, v in paper.EXPERIMENT_4.items() if k != "chosen"})
+
+
+def placements_with_candidates(trials: list[dict]) -> int:
+    """Exp 5's placements whose target had at least one candidate final node (eq. 11)."""
+    return sum(1 for t in trials if t.get("info", {}).get("candidates", 0) > 0)
+
+
+def meet_rate_table(exp4: dict, placements_with_candidates: int | None = None, placements: int | None = None) -> list[str]:
+    """Exp 4's meet rates (the stored mask, or depth range, of the final node meeting the block's), with
+    their 95 % intervals, beside the paper's; and Exp 5's placements with a candidate final node."""
+    theirs = paper_meet_rates()
+    n, n_paper = exp4["observations"], theirs["observations"]
+    lines = [f"Meet rates over Exp 2's observations (ours of {n}, the paper's of {n_paper}):", "",
+             "| property | ours [95 % CI] | paper | paper against ours |", "| --- | --- | --- | --- |"]
+    for kind in ("palm", "hand", "edge"):
+        for test in ("mask", "depth"):
+            ours, p = exp4["meet_rates"][kind][test], theirs["meet_rates"][kind][test]
+            interval = binomial_interval(count_of(ours, n), n)
+            lines.append(f"| {kind} {test} meets | {rate_cell(ours, n)} | {p:.1%} "
+                         f"({count_of(p, n_paper)}/{n_paper}) | {against(p, interval)} |")
+    if placements_with_candidates is not None:
+        lines += ["", f"Exp 5: {placements_with_candidates} of {placements} placements have a candidate final node "
+                      f"(paper: {paper.EXPERIMENT_5_PLACEMENTS_WITH_CANDIDATES} of 40)."]
     return lines + [""]
 
 
+def reliability_table(reliability: dict, trials: dict) -> list[str]:
+    """Fig. 7's criteria per reach policy with their 95 % intervals, and the paper's l against ours."""
+    lines = ["| reach policy | l (bump seen at n_f) | m (seen anywhere) | r (real, ground truth) | paper (l) "
+             "| paper against l |", "| --- | --- | --- | --- | --- | --- |"]
+    for name in REACH_SETS:
+        r, n = reliability[name], trials[name]
+        interval = binomial_interval(count_of(r["l"], n), n)
+        lines.append(f"| Exp {name[3:]}: {paper.REACH_POLICIES[name]} | {rate_cell(r['l'], n)} | "
+                     f"{rate_cell(r['m'], n)} | {rate_cell(r['r'], n)} | {_pct(paper.REACH_RELIABILITY[name])} | "
+                     f"{against(paper.REACH_RELIABILITY[name], interval)} |")
+    return lines + ["", "Brackets: 95 % binomial intervals (Wilson). \"paper against l\" says where the paper's "
+                        "figure lies: inside our interval, above it or below it.", ""]
+
+
 def grasp_outcome_table(sets: dict) -> list[str]:
-    """The grasp outcome table of Exps 8, 11, 12 (the agent's outcomes), with the ground truth's grasps."""
+    """The grasp outcome table of Exps 8, 11, 12 (the agent's outcomes, with 95 % intervals, the paper's in
+    parentheses and where it lies against ours), with the ground truth's grasps."""
     from pps_drake.agent.grasp import OUTCOMES
     lines = ["| trial set | grasp | weak grasp | Palmar bump | bump | miss | ground-truth grasp "
              "| agent = truth (all / grasp or not) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for name, g in sets.items():
-        cells = [f"{g['outcomes'][k]:.1%} ({v:.1%})" for k, v in zip(OUTCOMES, paper.GRASP_OUTCOMES[name])]
+        n = g["trials"]
+        cells = []
+        for outcome, theirs in zip(OUTCOMES, paper.GRASP_OUTCOMES[name]):
+            ours = g["outcomes"][outcome]
+            where = against(theirs, binomial_interval(count_of(ours, n), n))
+            cells.append(f"{rate_cell(ours, n)} ({theirs:.1%}, {where})")
         lines.append(f"| {paper.GRASP_SET_TITLES[name]} | " + " | ".join(cells)
-                     + f" | {_pct(g['ground_truth_grasp_rate'])} | {g['agreement']:.0%} / {g['grasp_agreement']:.0%} |")
-    return lines + [""]
+                     + f" | {rate_cell(g['ground_truth_grasp_rate'], n)} | {g['agreement']:.0%} / "
+                       f"{g['grasp_agreement']:.0%} |")
+    return lines + ["", "Each cell: ours [95 % binomial interval] (the paper's, and whether it lies inside our "
+                        "interval, above it or below it).", ""]
 
 
 def exp9_table(exp9: dict) -> list[str]:
     lines = ["| aperture | reach observed | reach real (ground truth) | reflex activations | grasps |",
              "| --- | --- | --- | --- | --- |"]
     for a, r in exp9["apertures"].items():
-        lines.append(f"| {a} % | {_pct(r['reach_rate'])} | {_pct(r['ground_truth_reach_rate'])} | "
-                     f"{_pct(r['activation_rate'])} | {_pct(r['outcomes']['grasp'])} |")
+        n = r["trials"]
+        lines.append(f"| {a} % | {rate_cell(r['reach_rate'], n)} | {rate_cell(r['ground_truth_reach_rate'], n)} | "
+                     f"{rate_cell(r['activation_rate'], n)} | {rate_cell(r['outcomes']['grasp'], n)} |")
     return lines + ["", f"Chosen aperture {exp9['chosen_aperture']:g} % (paper: 100 %; {paper.EXPERIMENT_9}).", ""]
 
 
