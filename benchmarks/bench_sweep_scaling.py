@@ -4,8 +4,10 @@
 
 Each Dask worker is one process with one thread, as on a cluster node with one seed per core. The
 config is a small one (a 300-node graph, 2 placements per evaluation) so that the benchmark takes
-minutes; each seed's work is the same kind as a full run's. Prints the wall time with each cluster and
-the parallel efficiency T1 / (2 T2) (target: at least 0.85). Needs `pip install '.[cluster]'`.
+minutes; each seed's work is the same kind as a full run's. Prints the wall time with each cluster, the
+parallel efficiency T1 / (2 T2) (target: at least 0.85), each seed's own time, and the best that two
+workers could do with seeds of those lengths (so that the seeds' imbalance shows apart from Dask's
+overhead). Needs `pip install '.[cluster]'`.
 """
 import argparse
 import dataclasses
@@ -39,8 +41,22 @@ def main() -> None:
                 sweep(dataclasses.replace(config), seeds, Path(scratch) / f"w{workers}",
                       scheduler=cluster.scheduler_address, until=args.until)
                 walls[workers] = time.perf_counter() - start
+                if workers == 1:
+                    per_seed = [seed_wall(Path(scratch) / "w1" / f"seed-{seed}") for seed in seeds]
+    # Two workers can do no better than the larger of half the work and the longest seed: the seeds' own
+    # imbalance, apart from anything Dask adds.
+    best_2 = max(sum(per_seed) / 2, max(per_seed))
     print(json.dumps({"seeds": args.seeds, "until": args.until, "wall_s": {k: round(v, 1) for k, v in walls.items()},
-                      "efficiency_1_to_2": round(walls[1] / (2 * walls[2]), 3)}, indent=2))
+                      "efficiency_1_to_2": round(walls[1] / (2 * walls[2]), 3),
+                      "per_seed_s": [round(t, 1) for t in per_seed],
+                      "best_possible_2_workers_s": round(best_2, 1),
+                      "efficiency_against_best_possible": round(best_2 / walls[2], 3)}, indent=2))
+
+
+def seed_wall(folder: Path) -> float:
+    """A seed's stage wall times, summed (from its stages.json)."""
+    stages = json.loads((folder / "stages.json").read_text())["stages"]
+    return sum(s["wall_time_s"] for s in stages.values())
 
 
 if __name__ == "__main__":
