@@ -1,7 +1,13 @@
 """Every rate with its 95 % binomial interval, and the paper's figure placed against it."""
 import numpy as np
 
-from pps_drake.report.tables import grasp_outcome_table, paper_meet_rates, placements_with_candidates, reliability_table
+from pps_drake.report.tables import (
+    grasp_outcome_table,
+    meet_rate_table,
+    paper_meet_rates,
+    placements_with_candidates,
+    reliability_table,
+)
 from pps_drake.report.uncertainty import against, binomial_interval, count_of, rate_cell
 from pps_drake.sweep import spread, trial_counts
 
@@ -30,6 +36,8 @@ def test_the_meet_rates_of_the_papers_exp4_tables_are_its_own_counts():
     assert rates["observations"] == 306
     assert count_of(rates["meet_rates"]["palm"]["mask"], 306) == 39  # the paper's palm mask: 39 of 306
     assert count_of(rates["meet_rates"]["palm"]["depth"], 306) == 95
+    table = "\n".join(meet_rate_table(rates, 39, 40))  # the paper against itself: inside, every row
+    assert table.count("| inside |") == 6 and "12.7% (39/306)" in table and "39 of 40 placements" in table
 
 
 def test_placements_with_candidates_count_only_a_nonempty_candidate_set():

@@ -118,7 +118,7 @@ def placements_with_candidates(trials: list[dict]) -> int:
     return sum(1 for t in trials if t.get("info", {}).get("candidates", 0) > 0)
 
 
-def meet_rate_table(exp4: dict, placements_with_candidates: int | None = None, placements: int | None = None) -> list[str]:
+def meet_rate_table(exp4: dict, with_candidates: int | None = None, placements: int | None = None) -> list[str]:
     """Exp 4's meet rates (the stored mask, or depth range, of the final node meeting the block's), with
     their 95 % intervals, beside the paper's; and Exp 5's placements with a candidate final node."""
     theirs = paper_meet_rates()
@@ -131,8 +131,8 @@ def meet_rate_table(exp4: dict, placements_with_candidates: int | None = None, p
             interval = binomial_interval(count_of(ours, n), n)
             lines.append(f"| {kind} {test} meets | {rate_cell(ours, n)} | {p:.1%} "
                          f"({count_of(p, n_paper)}/{n_paper}) | {against(p, interval)} |")
-    if placements_with_candidates is not None:
-        lines += ["", f"Exp 5: {placements_with_candidates} of {placements} placements have a candidate final node "
+    if with_candidates is not None:
+        lines += ["", f"Exp 5: {with_candidates} of {placements} placements have a candidate final node "
                       f"(paper: {paper.EXPERIMENT_5_PLACEMENTS_WITH_CANDIDATES} of 40)."]
     return lines + [""]
 
