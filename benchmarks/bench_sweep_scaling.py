@@ -5,9 +5,9 @@
 Each Dask worker is one process with one thread, as on a cluster node with one seed per core. The
 config is a small one (a 300-node graph, 2 placements per evaluation) so that the benchmark takes
 minutes; each seed's work is the same kind as a full run's. Prints the wall time with each cluster, the
-parallel efficiency T1 / (2 T2) (target: at least 0.85), each seed's own time, and the best that two
-workers could do with seeds of those lengths (so that the seeds' imbalance shows apart from Dask's
-overhead). Needs `pip install '.[cluster]'`.
+parallel efficiency T1 / (2 T2) (target: at least 0.85), each seed's own time, and what two workers
+could do with seeds of those lengths: at best, and with no overhead in Dask's order (so that the seeds'
+imbalance shows apart from Dask's overhead). Needs `pip install '.[cluster]'`.
 """
 import argparse
 import dataclasses
@@ -43,14 +43,21 @@ def main() -> None:
                 walls[workers] = time.perf_counter() - start
                 if workers == 1:
                     per_seed = [seed_wall(Path(scratch) / "w1" / f"seed-{seed}") for seed in seeds]
-    # Two workers can do no better than the larger of half the work and the longest seed: the seeds' own
-    # imbalance, apart from anything Dask adds.
+    # The seeds' own imbalance, apart from anything Dask adds: two workers can do no better than the larger
+    # of half the work and the longest seed, and a scheduler with no overhead, giving each seed in turn to
+    # the first free worker (as Dask does here), needs `greedy_2`.
     best_2 = max(sum(per_seed) / 2, max(per_seed))
+    free = [0.0, 0.0]
+    for t in per_seed:
+        free[free.index(min(free))] += t
+    greedy_2 = max(free)
     print(json.dumps({"seeds": args.seeds, "until": args.until, "wall_s": {k: round(v, 1) for k, v in walls.items()},
                       "efficiency_1_to_2": round(walls[1] / (2 * walls[2]), 3),
                       "per_seed_s": [round(t, 1) for t in per_seed],
                       "best_possible_2_workers_s": round(best_2, 1),
-                      "efficiency_against_best_possible": round(best_2 / walls[2], 3)}, indent=2))
+                      "greedy_schedule_2_workers_s": round(greedy_2, 1),
+                      "efficiency_of_the_seeds_themselves": round(walls[1] / (2 * greedy_2), 3),
+                      "dask_against_the_greedy_schedule": round(greedy_2 / walls[2], 3)}, indent=2))
 
 
 def seed_wall(folder: Path) -> float:
