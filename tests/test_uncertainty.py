@@ -1,6 +1,7 @@
 """Every rate with its 95 % binomial interval, and the paper's figure placed against it."""
 import numpy as np
 
+from pps_drake.report import paper
 from pps_drake.report.tables import (
     grasp_outcome_table,
     meet_rate_table,
@@ -36,7 +37,7 @@ def test_the_meet_rates_of_the_papers_exp4_tables_are_its_own_counts():
     assert rates["observations"] == 306
     assert count_of(rates["meet_rates"]["palm"]["mask"], 306) == 39  # the paper's palm mask: 39 of 306
     assert count_of(rates["meet_rates"]["palm"]["depth"], 306) == 95
-    table = "\n".join(meet_rate_table(rates, 39, 40))  # the paper against itself: inside, every row
+    table = "\n".join(meet_rate_table({k: v for k, v in paper.EXPERIMENT_4.items() if k != "chosen"}, 39, 40))  # the paper against itself: inside, every row
     assert table.count("| inside |") == 6 and "12.7% (39/306)" in table and "39 of 40 placements" in table
 
 

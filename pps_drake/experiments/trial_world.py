@@ -69,8 +69,7 @@ class TrialWorld:
             agent.reset(agent_context, np.concatenate([q, [aperture]]))
             self.kinematic_moves += 1
             self.frames.append(agent.sense(agent_context))  # the percept, as a simulated move delivers it
-            return self.frames[-1]
-        if not follow_path(self.world, self.simulator, np.concatenate([q, [aperture]])[None]):
+        elif not follow_path(self.world, self.simulator, np.concatenate([q, [aperture]])[None]):
             raise PpsError("the agent did not reach a waypoint in time")
         return self.frames[-1]
 

@@ -12,7 +12,6 @@ from pps_drake.report.paper import REACH_RELIABILITY
 from pps_drake.report.tables import (
     disagreements,
     exp2_table,
-    exp4_meet_rates,
     exp4_tables,
     exp9_table,
     exp10_finding,
@@ -30,8 +29,8 @@ def reach_markdown(results: dict) -> str:
     lines += exp2_table(e2["trajectories"], len(e2["iou_values"]), e2["cluster_sizes"], e2["learned_boundary"])
     lines += ["Experiment 4: P(bump | intersections) as bumps/trials, ours (paper).", ""]
     lines += exp4_tables(results["exp4"]["tables"])
-    lines += meet_rate_table({**results["exp4"], **exp4_meet_rates(results["exp4"]["tables"])},
-                             placements_with_candidates(results["exp5"]["trials"]), len(results["exp5"]["trials"]))
+    lines += meet_rate_table(results["exp4"]["tables"], placements_with_candidates(results["exp5"]["trials"]),
+                             len(results["exp5"]["trials"]))
     lines += [f"Chosen property: {chosen['mask']}, {chosen['cell']} (paper: palm, mask_and_depth). "
               f"Chosen distance (Fig. 5): {results['fig5']['chosen_feature']} (paper: f_c). "
               f"Depth scale: {results['depth_scale_px_per_m']:.1f} px per metre.", ""]

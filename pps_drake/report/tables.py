@@ -36,7 +36,7 @@ def report_markdown(results: dict, timings: dict, versions: dict) -> str:
         lines += exp2_table(e2["trajectories"], e2["iou_values"], e2["cluster_sizes"], e2["learned_boundary"])
         lines += ["## Experiment 4: P(bump | intersection), bumps/trials, ours (paper)", ""]
         lines += exp4_tables(results["exp4"]["tables"])
-        lines += meet_rate_table(results["exp4"], results["exp5"]["placements_with_candidates"],
+        lines += meet_rate_table(results["exp4"]["tables"], results["exp5"]["placements_with_candidates"],
                                  results["exp5"]["placements"])
         lines += [f"Chosen: {chosen['mask']}, {chosen['cell']} (paper: palm, mask_and_depth); distance "
                   f"{results['fig5']['chosen_feature']} (paper: f_c).", "",
@@ -118,10 +118,10 @@ def placements_with_candidates(trials: list[dict]) -> int:
     return sum(1 for t in trials if t.get("info", {}).get("candidates", 0) > 0)
 
 
-def meet_rate_table(exp4: dict, with_candidates: int | None = None, placements: int | None = None) -> list[str]:
-    """Exp 4's meet rates (the stored mask, or depth range, of the final node meeting the block's), with
-    their 95 % intervals, beside the paper's; and Exp 5's placements with a candidate final node."""
-    theirs = paper_meet_rates()
+def meet_rate_table(tables: dict, with_candidates: int | None = None, placements: int | None = None) -> list[str]:
+    """Exp 4's meet rates (the stored mask, or depth range, of the final node meeting the block's) from its
+    2x2 tables, with their 95 % intervals, beside the paper's; and Exp 5's placements with a candidate."""
+    exp4, theirs = exp4_meet_rates(tables), paper_meet_rates()
     n, n_paper = exp4["observations"], theirs["observations"]
     lines = [f"Meet rates over Exp 2's observations (ours of {n}, the paper's of {n_paper}):", "",
              "| property | ours [95 % CI] | paper | paper against ours |", "| --- | --- | --- | --- |"]
