@@ -46,6 +46,11 @@ def json_text(obj) -> str:
     return json.dumps(obj, indent=2, default=_jsonable) + "\n"
 
 
+def json_line(obj) -> str:
+    """One line of compact JSON (numpy values as plain numbers), newline included: a journal's entry."""
+    return json.dumps(obj, separators=(",", ":"), default=_jsonable) + "\n"
+
+
 def write_json(path: str | Path, obj) -> Path:
     return write_atomic(path, json_text(obj))
 

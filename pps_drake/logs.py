@@ -34,14 +34,16 @@ class Progress:
     """A progress callback (name, done, total) that keeps one tqdm bar per name, on stderr.
 
     On a terminal the bars redraw in place; elsewhere (a log file, CI) each update is a plain line, at
-    most one per bar every `plain_interval` seconds and always at the end, with no carriage returns."""
+    most one per bar every `plain_interval` seconds and always at the end, with no carriage returns. A
+    name that comes again after its bar ended (a later batch of the same kind) starts a new bar, and its
+    time counts from its own first report (callers report (name, 0, total) as a batch starts)."""
 
     def __init__(self, enabled: bool = True, plain_interval: float = 10.0):
         self.enabled = enabled
         self.tty = sys.stderr.isatty()
         self.plain_interval = plain_interval
         self.bars: dict = {}
-        self._last: dict[str, float] = {}
+        self._plain: dict[str, dict] = {}  # per name: start, last line's time, done
 
     def __call__(self, name: str, done: int, total: int) -> None:
         if not self.enabled:
@@ -49,7 +51,7 @@ class Progress:
         if self.tty:
             from tqdm import tqdm
             bar = self.bars.get(name)
-            if bar is None:
+            if bar is None or bar.n >= bar.total or done < bar.n:
                 bar = self.bars[name] = tqdm(total=total, desc=name, file=sys.stderr, leave=True, dynamic_ncols=True)
             bar.total = total
             bar.update(done - bar.n)
@@ -58,11 +60,14 @@ class Progress:
             return
         import time
         now = time.monotonic()
-        start = self._last.setdefault(f"{name}/start", now)
-        if done < total and now - self._last.get(name, -1e9) < self.plain_interval:
+        state = self._plain.get(name)
+        if state is None or state["done"] >= state["total"] or done < state["done"]:
+            state = self._plain[name] = {"start": now, "last": -1e9, "done": done, "total": total}
+        state.update(done=done, total=total)
+        if done < total and now - state["last"] < self.plain_interval:
             return
-        self._last[name] = now
-        print(f"{name}: {done}/{total}, {now - start:.0f} s", file=sys.stderr, flush=True)
+        state["last"] = now
+        print(f"{name}: {done}/{total}, {now - state['start']:.0f} s", file=sys.stderr, flush=True)
 
     def close(self) -> None:
         for bar in self.bars.values():

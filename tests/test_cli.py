@@ -144,3 +144,20 @@ def test_progress_is_plain_lines_off_a_terminal(capsys):
         progress("exp2", done, 5)
     lines = capsys.readouterr().err.splitlines()
     assert lines[0].startswith("exp2: 1/5") and lines[-1].startswith("exp2: 5/5") and len(lines) == 2
+
+
+def test_a_later_batch_of_the_same_name_counts_its_own_time(capsys, monkeypatch):
+    import time
+
+    from pps_drake.logs import Progress
+    clock = iter([0.0, 100.0, 100.0, 101.0, 103.0])
+    monkeypatch.setattr(time, "monotonic", lambda: next(clock))
+    progress = Progress(plain_interval=3600)
+    progress("exp12 w2 search", 0, 1)
+    progress("exp12 w2 search", 1, 1)  # the first batch ends after 100 s
+    progress("exp12 w2 search", 0, 2)  # a second batch of that name starts
+    progress("exp12 w2 search", 1, 2)
+    progress("exp12 w2 search", 2, 2)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == ["exp12 w2 search: 0/1, 0 s", "exp12 w2 search: 1/1, 100 s", "exp12 w2 search: 0/2, 0 s",
+                     "exp12 w2 search: 2/2, 3 s"]

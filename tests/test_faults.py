@@ -228,24 +228,35 @@ def test_a_damaged_babble_checkpoint_is_set_aside_and_the_previous_one_used(tmp_
     assert np.array_equal(resumed.q, whole.q) and np.array_equal(resumed.edges, whole.edges)
 
 
-def test_a_damaged_trial_checkpoint_falls_back_then_starts_over(tmp_path, caplog):
-    path = tmp_path / "reach.checkpoint.json"
+def test_a_torn_trial_journal_loses_only_its_last_trial_and_is_kept(tmp_path, caplog):
+    path = tmp_path / "reach.checkpoint.jsonl"
     record = {"placement": {}, "path": [0], "n_f": 0, "ious": [], "objects": [], "ground_truth": {}}
     first = TrialCheckpoint(path, "reach", "fp")
-    first.records["exp3/0"] = record
-    first.save()
-    first.records["exp3/1"] = record
-    first.save()
-    path.write_text(path.read_text()[:40])
-    assert set(TrialCheckpoint(path, "reach", "fp").records) == {"exp3/0"}  # the one before
-    path.with_name(path.name + ".prev").write_text("{}")
-    assert TrialCheckpoint(path, "reach", "fp").records == {}  # nothing usable: start over
+    first.add("exp3/0", record)
+    first.add("exp3/1", record)
+    whole = path.read_bytes()
+    path.write_bytes(whole[:-20])  # a crash in mid-write: the last line is torn
+    assert TrialCheckpoint(path, "reach", "fp").records == {"exp3/0": record}
+    assert [p.read_bytes() for p in tmp_path.glob("*.damaged-*")] == [whole[:-20]]  # set aside, never deleted
+    assert "resuming from the 1 whole trials" in caplog.text
+    again = TrialCheckpoint(path, "reach", "fp")  # the journal was written back whole: it grows again
+    again.add("exp3/1", record)
+    assert set(TrialCheckpoint(path, "reach", "fp").records) == {"exp3/0", "exp3/1"}
+    path.write_text('{"schema": "pps_drake.trial-che')  # the header itself is damaged: start over
+    assert TrialCheckpoint(path, "reach", "fp").records == {}
     assert "this stage starts over" in caplog.text
-    assert len(list(tmp_path.glob("*.damaged-*"))) >= 2
-    other = TrialCheckpoint(tmp_path / "other.json", "reach", "fp")
-    other.save()
     with pytest.raises(Exception, match="belongs to another run"):  # another run's is refused, never set aside
-        TrialCheckpoint(tmp_path / "other.json", "reach", "another fingerprint")
+        TrialCheckpoint(path, "reach", "another fingerprint")
+
+
+def test_a_legacy_trial_checkpoint_is_read_into_the_journal(tmp_path):
+    record = {"placement": {}, "path": [0], "n_f": 0, "ious": [0.9], "objects": [], "ground_truth": {}}
+    legacy = tmp_path / "reach.checkpoint.json"
+    legacy.write_text(json.dumps({"schema": "pps_drake.trial-checkpoint/3", "stage": "reach", "fingerprint": "fp",
+                                  "records": {"exp2/0": record}}))
+    assert TrialCheckpoint(tmp_path / "reach.checkpoint.jsonl", "reach", "fp").records == {"exp2/0": record}
+    assert TrialCheckpoint(tmp_path / "reach.checkpoint.jsonl", "reach", "fp").records == {"exp2/0": record}
+    assert legacy.exists()  # left as it was
 
 
 def test_no_figure_is_claimed_when_none_is_drawn_and_config_defaults_are_not_stated(tmp_path):

@@ -5,6 +5,7 @@ given runs a deterministic stand-in for the trial that returns a `TrialRecord`, 
 on the aperture and wrist angle, so that the sequence itself can be checked.
 """
 import dataclasses
+import functools
 import json
 
 import numpy as np
@@ -170,3 +171,16 @@ def test_a_saved_trial_asked_to_do_something_else_runs_again(setup, tmp_path):
     experiments.records["exp8_exp7/1"]["job"] = "something else"
     experiments.run()
     assert len(calls) == first + 1  # just that trial again
+
+
+def test_idle_workers_run_w2_steps_ahead_to_the_same_results(setup, tmp_path):
+    graph, config, reach_results = setup
+    results = {workers: GraspExperiments(config, graph, reach_results, tmp_path / str(workers), workers=workers,
+                                         make_runner=functools.partial(StandIn, config, graph, [])).run()
+               for workers in (1, 4)}  # 4: the search's smaller batches leave workers idle
+    assert results[1]["exp12"]["examples"]  # the w2 search ran
+    assert json.dumps(results[4], sort_keys=True) == json.dumps(results[1], sort_keys=True)
+    searched = {workers: {json.loads(line)["key"] for line in (tmp_path / str(workers) / "grasp.checkpoint.jsonl")
+                          .read_text().splitlines()[1:] if "/search/" in json.loads(line)["key"]}
+                for workers in (1, 4)}
+    assert searched[1] < searched[4]  # steps run ahead that no success called for stay in the checkpoint only

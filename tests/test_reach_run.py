@@ -4,7 +4,9 @@ Real trials take minutes (tests/test_trials.py runs a few); here the runner the 
 deterministic stand-in for the trial that returns a `TrialRecord`, so that the sequence itself can be checked.
 """
 import dataclasses
+import functools
 import json
+import time
 
 import numpy as np
 import pytest
@@ -49,6 +51,17 @@ class StandIn(TrialRunner):
             ground_truth={c: {"robot_contact": v < 0.5, "hand_contact": v < 0.5, "touched_by": [], "moved_m": 0.0,
                               "tilt_deg": 0.0, "moved": v < 0.5} for c, v in zip(poses, ious)},
             sim_time=1.0)
+
+
+class UnevenStandIn(StandIn):
+    """The stand-in with some trials far slower than others, as Exp 2's are, so that workers finish out of order,
+    and bumps rare enough (one block in three can be bumped) for the stopping rule to end exploration."""
+
+    def trial(self, world, poses, choose, aperture):
+        record = super().trial(world, poses, choose, aperture)
+        record.ious = record.ious[:1] + [0.97] * (len(record.ious) - 1)
+        time.sleep(0.4 if record.n_f % 3 == 0 else 0.0)
+        return record
 
 
 def stand_in(config, graph, calls, stop_after=None):
@@ -102,12 +115,22 @@ def test_a_trial_record_round_trips_and_a_bad_one_is_named(tmp_path):
         TrialRecord.from_dict({**stored, "colour": "red"})
     with pytest.raises(Exception, match="incomplete"):
         TrialRecord.from_dict({k: v for k, v in stored.items() if k != "ious"})
-    checkpoint = TrialCheckpoint(tmp_path / "c.json", "reach", "fp")
-    checkpoint.records["exp3/0"] = stored
-    checkpoint.save()
-    assert TrialCheckpoint(tmp_path / "c.json", "reach", "fp").records == {"exp3/0": stored}
+    checkpoint = TrialCheckpoint(tmp_path / "c.jsonl", "reach", "fp")
+    checkpoint.add("exp3/0", stored)
+    assert TrialCheckpoint(tmp_path / "c.jsonl", "reach", "fp").records == {"exp3/0": stored}
     with pytest.raises(Exception, match="belongs to another run"):
-        TrialCheckpoint(tmp_path / "c.json", "grasp", "fp")  # one schema, but another stage's
-    (tmp_path / "c.json").write_text('{"schema": "pps_drake.trial-che')  # damaged: set aside (tests/test_faults.py)
-    assert TrialCheckpoint(tmp_path / "c.json", "reach", "fp").records == {}
-    assert list(tmp_path.glob("c.json.damaged-*"))
+        TrialCheckpoint(tmp_path / "c.jsonl", "grasp", "fp")  # one schema, but another stage's
+    with open(tmp_path / "c.jsonl", "a") as f:
+        f.write('{"key": "exp3/1", "record": {"colour": "red"}}\n')  # not a whole record: set aside, skipped
+    assert TrialCheckpoint(tmp_path / "c.jsonl", "reach", "fp").records == {"exp3/0": stored}
+    assert list(tmp_path.glob("c.jsonl.damaged-*"))
+
+
+def test_exp2_runs_ahead_on_two_workers_to_the_same_results(small_graph, tmp_path):
+    graph, _, config = small_graph
+    config = dataclasses.replace(config, reach=ReachSettings(trials=1, exp2_min_bumps=4, exp2_max_trajectories=40))
+    results = {workers: ReachExperiments(config, graph, tmp_path / str(workers), workers=workers,
+                                         make_runner=functools.partial(UnevenStandIn, config, graph, [])).run()
+               for workers in (1, 2)}
+    assert results[1]["exp2"]["trajectories"] < 40  # stopped by the rule, with trajectories run ahead and dropped
+    assert json.dumps(results[2], default=str) == json.dumps(results[1], default=str)

@@ -16,6 +16,8 @@ from pathlib import Path
 
 from scipy.stats import binomtest
 
+from pps_drake.experiments.checkpoint import read_trial_records
+
 REACH_SETS = ("exp3", "exp5", "exp6", "exp7")
 
 
@@ -25,8 +27,11 @@ def load(run: Path, stage: str) -> dict:
 
 
 def checkpointed(run: Path, stage: str) -> dict:
-    """The trials of an unfinished stage, from its checkpoint (this layout's flat keys, or the older
-    {set: list or {index: record}} form)."""
+    """The trials of a stage, from its checkpoint: the journal (`NAME.checkpoint.jsonl`), or the older
+    single JSON file with this layout's flat keys or the older still {set: list or {index: record}} form."""
+    journal = run / stage / f"{stage}.checkpoint.jsonl"
+    if journal.is_file():
+        return read_trial_records(journal)
     path = run / stage / f"{stage}.checkpoint.json"
     if not path.is_file():
         return {}

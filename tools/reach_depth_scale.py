@@ -19,13 +19,15 @@ from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.jacobian import jacobian_step, local_jacobian, scaled_centers
 from pps_drake.agent.perception import unpack_masks
 from pps_drake.config import RunConfig
+from pps_drake.experiments.checkpoint import read_trial_records
 from pps_drake.sim.ground_truth import GroundTruth
 
 
 def main(graph_path, reach_dir):
     graph = PPSGraph.load(graph_path)
     results = json.loads((Path(reach_dir) / "reach.json").read_text())
-    records = json.loads((Path(reach_dir) / "reach.checkpoint.json").read_text())["records"]["exp6"]
+    saved = read_trial_records(Path(reach_dir) / "reach.checkpoint.jsonl")
+    records = [saved[key] for key in sorted(saved, key=lambda k: int(k.split("/")[1])) if key.startswith("exp6/")]
     truth = GroundTruth(RunConfig().world)
     prop, auto = results["exp4"]["chosen"], results["depth_scale_px_per_m"]
     rows = {"pixel-equivalent d": [], "(u, v) only": []}

@@ -4,7 +4,7 @@ The same single-block placements as the reach experiments (regenerated from the 
 against the reach results). Each trial's outcome is classified by the agent from its own senses
 (`grasp.py`); Drake's ground truth (the reflex latch, both finger pads touching the block at each node
 of the way home, the block moved by the robot) is recorded beside it and scored against it, never shown
-to the agent. Every trial is checkpointed under a key in DIR/grasp.checkpoint.json, so an interrupted
+to the agent. Every trial is checkpointed under a key in DIR/grasp.checkpoint.jsonl, so an interrupted
 run resumes with the trial it was in.
 """
 from __future__ import annotations
@@ -98,7 +98,7 @@ class GraspExperiments:
                                             for t in reach_results[k]["trials"]]).encode()).hexdigest()
         fingerprint = (stage_fingerprint(config, "grasp")
                        + f"graph nodes {graph.n_nodes} q-sum {graph.q.sum():.12g} reach {digest}")
-        self.checkpoint = TrialCheckpoint(self.out / "grasp.checkpoint.json", "grasp", fingerprint,
+        self.checkpoint = TrialCheckpoint(self.out / "grasp.checkpoint.jsonl", "grasp", fingerprint,
                                           "config, seed, graph or reach results")
         self.records = self.checkpoint.records
         self.boundary = reach_results["exp2"]["learned_boundary"]
@@ -120,6 +120,7 @@ class GraspExperiments:
             todo.append(TrialJob(key, (self.config.seed, 1, i), (self.color,), True, policy, aperture,
                                  meta={"i": i, "digest": digest}))
         done_count = [len(trials) - len(todo)]
+        self.progress(name, done_count[0], len(trials))
 
         def done(job: TrialJob, record: dict) -> None:
             i = job.meta["i"]
@@ -129,8 +130,7 @@ class GraspExperiments:
             record.pop("object_masks", None)
             record.update(key=job.key, placement_index=i, target=self.color, job=job.meta["digest"])
             record["grasp"] = self._score(record)
-            self.records[job.key] = record
-            self.checkpoint.save()
+            self.checkpoint.add(job.key, record)
             done_count[0] += 1
             self.progress(name, done_count[0], len(trials))
         self.pool.run(todo, done)
@@ -251,33 +251,41 @@ class GraspExperiments:
     def _w2_searches(self, successes: list[dict], aperture: float) -> list[dict]:
         """For each success, the longest run of successful w2 values (one w2 at every node) around the one it
         succeeded with (its final node's own, or the one it was given), stepping outwards 1, 2, ... steps
-        until a failure or the joint limit. The searches advance together, one step of each per batch."""
+        until a failure or the joint limit. The searches advance together, one step of each per batch.
+
+        A batch with fewer trials than workers also runs, on the idle workers, steps of the next batch that
+        a success would call for; the next batch recalls them from the checkpoint, and the results are the
+        same as without (a step that is never called for stays in the checkpoint, unused)."""
         s = self.settings
         lower, upper = (np.array(self.graph.meta[k])[grasp.W2] for k in ("joint_lower", "joint_upper"))
         centres = [float(r["w2"] if r.get("w2") is not None else self._final_q(r)[grasp.W2]) for r in successes]
         tried = [dict() for _ in successes]  # per search: step k -> (w2, grasp?)
         alive = [{0} for _ in successes]  # the steps to try next (0 first, then the two directions)
+
+        def following(n: int, k: int) -> list[int]:
+            """The steps that search n tries after a success at step k."""
+            steps = [k + step for step in ((-1, 1) if k == 0 else (int(np.sign(k)),))]
+            return [j for j in steps if lower <= centres[n] + j * s.w2_step <= upper]
+
+        def trial(n: int, k: int) -> tuple:
+            plan = replay_plan(successes[n])
+            plan.w2 = centres[n] + k * s.w2_step
+            return (f"exp12/search/{successes[n]['key']}/{k:+d}", successes[n]["placement_index"], FixedPlan(plan),
+                    aperture)
         for wave in range(s.w2_max_steps + 1):
-            trials = []
-            for n, (record, centre) in enumerate(zip(successes, centres)):
-                for k in sorted(alive[n]):
-                    plan = replay_plan(record)
-                    plan.w2 = centre + k * s.w2_step
-                    trials.append((f"exp12/search/{record['key']}/{k:+d}", record["placement_index"], FixedPlan(plan),
-                                   aperture))
+            trials = [trial(n, k) for n in range(len(successes)) for k in sorted(alive[n])]
             if not trials:
                 break
-            records = self._batch(f"exp12 w2 search, step {wave}", trials)
+            ahead = [] if wave == s.w2_max_steps else [trial(n, j) for n in range(len(successes))
+                                                       for k in sorted(alive[n]) for j in following(n, k)]
+            records = self._batch(f"exp12 w2 search, step {wave}", trials + ahead[:max(self.pool.workers - len(trials), 0)])
             for n, (record, centre) in enumerate(zip(successes, centres)):
                 nxt = set()
                 for k in alive[n]:
                     ok = records[f"exp12/search/{record['key']}/{k:+d}"]["grasp"]["agent"] == "grasp"
                     tried[n][k] = (centre + k * s.w2_step, ok)
                     if ok and wave < s.w2_max_steps:
-                        for step in ((-1, 1) if k == 0 else (int(np.sign(k)),)):
-                            w2 = centre + (k + step) * s.w2_step
-                            if lower <= w2 <= upper:
-                                nxt.add(k + step)
+                        nxt.update(following(n, k))
                 alive[n] = nxt
         return [self._example(record, centre, t) for record, centre, t in zip(successes, centres, tried)]
 

@@ -2,12 +2,13 @@
 
 Exp 2 explores with three blocks until the unusual outcome (a bump) has enough examples; Exp 4 and
 Fig. 5 learn from it (`pps_drake.agent.reach`); Exps 3, 5, 6 and 7 evaluate the four reach policies on
-the same seeded single-block placements. Every trial is checkpointed in DIR/reach.checkpoint.json, and
+the same seeded single-block placements. Every trial is checkpointed in DIR/reach.checkpoint.jsonl, and
 scored with Drake's ground truth beside the agent's own verdict (Fig. 7's criteria).
 """
 from __future__ import annotations
 
 from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,8 @@ from pps_drake.experiments.runner import FixedPlan, ReachChoice, RunnerFactory, 
 from pps_drake.experiments.sets import REACH_SETS
 from pps_drake.experiments.trial_world import agent_depth_scale
 from pps_drake.runlock import RunLock
+
+EXP2_LOOKAHEAD = 4  # Exp 2 runs at most this many workers' worth of trajectories ahead of the stopping rule
 
 
 def exp2_observations(graph: PPSGraph, trajectories: list[dict], boundary: float, scale: float) -> list[dict]:
@@ -54,7 +57,7 @@ def score_reach(record: dict, boundary: float, color: str) -> dict:
 
 
 class ReachExperiments:
-    """Experiments 2-7 in order, each trial checkpointed in DIR/reach.checkpoint.json.
+    """Experiments 2-7 in order, each trial checkpointed in DIR/reach.checkpoint.jsonl.
 
     `make_runner` makes the trial runner of each worker (default: `RunnerFactory`, the real trials)."""
 
@@ -69,7 +72,7 @@ class ReachExperiments:
         self.progress = progress or (lambda *a: None)
         fingerprint = (stage_fingerprint(config, "reach")
                        + f"graph nodes {graph.n_nodes} edges {len(graph.edges)} q-sum {graph.q.sum():.12g}")
-        self.checkpoint = TrialCheckpoint(self.out / "reach.checkpoint.json", "reach", fingerprint)
+        self.checkpoint = TrialCheckpoint(self.out / "reach.checkpoint.jsonl", "reach", fingerprint)
 
     def _rng(self, *key) -> np.random.Generator:
         return np.random.default_rng([self.config.seed, *key])
@@ -91,22 +94,32 @@ class ReachExperiments:
         graph, s, seed = self.graph, self.settings, self.config.seed
         saved = self.checkpoint.records
         # Exp 2: explore with three blocks until the unusual outcome has enough examples. With several
-        # workers the next trajectories run ahead; those past the stopping point are dropped, unread.
+        # workers, later trajectories run ahead, as many at a time as there are workers (so that one long
+        # trajectory does not leave a worker idle); those past the stopping point are dropped, unread.
         records = self._exp2_records()
+        self.progress("exp2", len(records), s.exp2_max_trajectories)
         clusters = reach.cluster_ious([v for r in records for v in r["ious"]])
-        ahead: dict[int, object] = {}
+        ahead: dict[int, Future] = {}
+        window = 1 if pool.workers == 1 else EXP2_LOOKAHEAD * pool.workers  # one worker runs in this process
+
+        def submit(u: int) -> None:
+            n_f = int(self._rng(2, u, 1).integers(graph.n_nodes))
+            plan = plan_of(graph, (n_f, None, {"policy": "random node"}))
+            ahead[u] = pool.submit(TrialJob(f"exp2/{u}", (seed, 2, u, 0), tuple(s.exp2_blocks), False, FixedPlan(plan)))
         while not reach.exploration_done(clusters, s.exp2_min_bumps) and len(records) < s.exp2_max_trajectories:
             t = len(records)
-            for u in range(t, min(t + pool.workers, s.exp2_max_trajectories)):
-                if u not in ahead:
-                    n_f = int(self._rng(2, u, 1).integers(graph.n_nodes))
-                    plan = plan_of(graph, (n_f, None, {"policy": "random node"}))
-                    ahead[u] = pool.submit(TrialJob(f"exp2/{u}", (seed, 2, u, 0), tuple(s.exp2_blocks), False,
-                                                    FixedPlan(plan)))
+            while True:
+                u = max(ahead, default=t - 1) + 1
+                while (u < min(t + window, s.exp2_max_trajectories)
+                       and (u == t or sum(not f.done() for f in ahead.values()) < pool.workers)):
+                    submit(u)
+                    u += 1
+                if ahead[t].done():
+                    break
+                wait([f for f in ahead.values() if not f.done()], return_when=FIRST_COMPLETED)
             record = ahead.pop(t).result()
             records.append(record)
-            saved[f"exp2/{t}"] = record
-            self.checkpoint.save()
+            self.checkpoint.add(f"exp2/{t}", record)
             clusters = reach.cluster_ious([v for r in records for v in r["ious"]])
             self.progress("exp2", len(records), s.exp2_max_trajectories)
         for future in ahead.values():
@@ -124,10 +137,12 @@ class ReachExperiments:
                          ReachChoice(name, prop, feature, (seed, int(name[3:]), i)))
                 for name in REACH_SETS for i in range(s.trials) if f"{name}/{i}" not in saved]
 
+        for name in REACH_SETS:
+            self.progress(name, sum(f"{name}/{i}" in saved for i in range(s.trials)), s.trials)
+
         def done(job: TrialJob, record: dict) -> None:
             record["outcome"] = score_reach(record, boundary, s.target_block)
-            saved[job.key] = record
-            self.checkpoint.save()
+            self.checkpoint.add(job.key, record)
             name = job.key.split("/")[0]
             self.progress(name, sum(f"{name}/{i}" in saved for i in range(s.trials)), s.trials)
         pool.run(jobs, done)
