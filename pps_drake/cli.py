@@ -213,6 +213,19 @@ def _sweep(args) -> int:
     return 0
 
 
+def _identify(args) -> int:
+    from pps_drake.experiments.identify_study import default_grid, load_grid, run_study
+    from pps_drake.report.identify import markdown, write_outputs
+    specs = load_grid(args.grid) if args.grid else default_grid()
+    with RunLock(args.out):
+        study = run_study(specs, args.out, workers=args.workers, progress=args.progress,
+                          trajectories=args.trajectories)
+        paths = write_outputs(study, args.out)
+    _wrote(*paths, "setups/NAME/ for each set-up")
+    _print_result(args, markdown(study), study)
+    return 0
+
+
 def _replay(args) -> int:
     from pps_drake.replay import replay
     meshcat = _meshcat(args)
@@ -382,6 +395,21 @@ def make_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--until", choices=STAGES, default="analysis", help="stop each seed after this stage")
     _add_json(sweep)
     sweep.set_defaults(run=_sweep)
+
+    identify = sub.add_parser("identify", help="the paper's unreported set-up: held-in statistics of candidate set-ups",
+                              description="Babble each candidate set-up (camera, table, blocks, depth range, node "
+                                          "count) and measure the statistics the identification may use (Exps 1, 2, 4 "
+                                          "and 5's held-in figures) without dynamics; write identify.json, "
+                                          "identify.md and identify.png, each set-up's work in DIR/setups/ (a rerun "
+                                          "resumes).")
+    identify.add_argument("--out", required=True, help="output folder")
+    identify.add_argument("--grid", default=None, help="a YAML file of set-ups (default: the built-in grid, "
+                                                       "docs/experiments.md)")
+    identify.add_argument("--trajectories", type=_count, default=102,
+                          help="Exp 2 trajectories per set-up (default 102, the paper's)")
+    _add_workers(identify, "the set-ups, one set-up each")
+    _add_json(identify)
+    identify.set_defaults(run=_identify)
 
     replay = sub.add_parser("replay", help="replay a saved trial in Meshcat and save it as a standalone HTML page",
                             description="Run a saved trial again (it is deterministic) with Drake's Meshcat "

@@ -29,14 +29,20 @@ BLOCK_COLORS = ("red", "green", "blue")
 class CameraSettings:
     """The fixed RGB-D camera, placed by a position and a point it looks at (world frame, metres).
 
-    The default is above and in front of Baxter's head, looking down at the table: it holds the whole
-    reachable table top and the home hand, and sees the palm marker in most poses.
+    The paper reports neither the pose nor the lens (unknowns of `pps-drake identify`). The default is
+    above and in front of Baxter's head, looking down at the table: it holds the whole reachable table top
+    and the home hand, and sees the palm marker in most poses.
     """
     width: int = 160
     height: int = 120
-    fov_y_degrees: float = 45.0  # with 160x120 this gives the Kinect's ~58 x 45 degree view
+    # A Kinect-class sensor's colour view is about 62 x 48 degrees, its depth view about 58 x 45; other RGB-D
+    # sensors of the time range from about 40 (zoomed) to 70 degrees vertically: 20..75 is allowed.
+    fov_y_degrees: float = 45.0
+    # Mounted on a tripod or on Baxter's head: within 3 m of the robot's base and 0.2..2.5 m above the floor.
     position: list[float] = field(default_factory=lambda: [0.25, 0.05, 2.05])
     look_at: list[float] = field(default_factory=lambda: [0.75, 0.05, 0.80])
+    # The depth sensor's working range (m): nearer or farther surfaces return no depth. A Kinect returns
+    # nothing nearer than about 0.5 m (0.4 m in near mode) and little beyond 4-6 m; 0.1 is an ideal sensor.
     z_near: float = 0.1
     z_far: float = 6.0
 
@@ -45,10 +51,17 @@ class CameraSettings:
 class SceneSettings:
     """Where things stand. Heights follow the published Baxter set-up (base 0.93 m, table top 0.775 m)."""
     robot_base_xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.93])
+    # The table's centre (x, y) in the robot's frame (m). Unreported in the paper: its top must lie within
+    # the left arm's reach (about 1.2 m from the shoulder) and clear of the base: x within 0.5..1.3 m.
     table_xy: list[float] = field(default_factory=lambda: [0.88, 0.0])  # published 1.0; see README
+    # Unreported: tables and benches a Baxter works at stand 0.6..1.0 m high (the pedestal's base is 0.93 m).
     table_top_z: float = 0.775
     blocks: list[str] = field(default_factory=list)  # colours, each once: red, green, blue
     palm_marker: bool = True
+    # "Rectangular prism blocks with a single long dimension" (paper, section 4.1), of unreported size: the
+    # width must pass between the open finger pads (0.058 m apart) and not between the closed ones (0.016 m),
+    # the length stand out as the long one (0.06..0.25 m).
+    block_size: list[float] = field(default_factory=lambda: [0.035, 0.035, 0.11])
 
 
 @dataclass
@@ -175,13 +188,25 @@ class WorldConfig:
         _check(0.0 <= self.home_aperture <= 100.0, f"home_aperture must be within 0..100 %, not {self.home_aperture}")
         c = self.camera
         _check(8 <= c.width <= 4096 and 8 <= c.height <= 4096, f"camera size {c.width}x{c.height} is out of range")
-        _check(1.0 < c.fov_y_degrees < 170.0, f"camera.fov_y_degrees must be within (1, 170), not {c.fov_y_degrees}")
         _check_len("camera.position", c.position, 3)
         _check_len("camera.look_at", c.look_at, 3)
         _check(0.0 < c.z_near < c.z_far, "camera needs 0 < z_near < z_far")
+        _check(20.0 <= c.fov_y_degrees <= 75.0,
+               f"camera.fov_y_degrees must be within 20..75 (an RGB-D sensor's lens), not {c.fov_y_degrees}")
+        _check(math.hypot(c.position[0], c.position[1]) <= 3.0 and 0.2 <= c.position[2] <= 2.5,
+               f"camera.position must be within 3 m of the robot and 0.2..2.5 m high, not {list(c.position)}")
+        _check(0.05 <= c.z_near <= 1.0, f"camera.z_near (the depth sensor's nearest range) must be within 0.05..1.0 m, "
+                                        f"not {c.z_near}")
         s = self.scene
         _check_len("scene.robot_base_xyz", s.robot_base_xyz, 3)
         _check_len("scene.table_xy", s.table_xy, 2)
+        _check(0.5 <= s.table_xy[0] <= 1.3 and abs(s.table_xy[1]) <= 0.6,
+               f"scene.table_xy must be within x 0.5..1.3 m and |y| <= 0.6 m (the left arm's reach), not {list(s.table_xy)}")
+        _check(0.6 <= s.table_top_z <= 1.0, f"scene.table_top_z must be within 0.6..1.0 m, not {s.table_top_z}")
+        _check_len("scene.block_size", s.block_size, 3)
+        _check(0.016 < min(s.block_size[:2]) and max(s.block_size[:2]) < 0.058 and 0.06 <= s.block_size[2] <= 0.25,
+               f"scene.block_size must be [x, y, z] m with x and y within (0.016, 0.058) (between the closed and the "
+               f"open finger pads) and z within 0.06..0.25, not {list(s.block_size)}")
         for b in s.blocks:
             _check(b in BLOCK_COLORS, f"unknown block colour {b!r}; choose from {', '.join(BLOCK_COLORS)}")
         _check(len(set(s.blocks)) == len(s.blocks), "each block colour may appear once in scene.blocks")

@@ -20,14 +20,14 @@ from pps_drake.sim.labels import visual_label
 from pps_drake.sim.models import BLOCK_SIZE, TABLE_HALF, block_pose_on_table
 
 
-def block_corners(X: RigidTransform) -> np.ndarray:
-    half = np.asarray(BLOCK_SIZE) / 2
+def block_corners(X: RigidTransform, size=BLOCK_SIZE) -> np.ndarray:
+    half = np.asarray(size, float) / 2
     return np.array([X.multiply(half * np.array(s)) for s in itertools.product((-1, 1), repeat=3)])
 
 
 def block_hull(ground_truth: GroundTruth, X: RigidTransform) -> np.ndarray:
     """The block's projected outline: the convex hull (k, 2) of its corners in (u, v) pixels."""
-    uv = ground_truth.project(block_corners(X))[:, :2].astype(np.float32)
+    uv = ground_truth.project(block_corners(X, ground_truth.config.scene.block_size))[:, :2].astype(np.float32)
     return cv2.convexHull(uv)[:, 0, :]
 
 
@@ -50,7 +50,7 @@ def sample_block_placements(rng: np.random.Generator, ground_truth: GroundTruth,
             for _ in range(200):
                 x, y = rng.uniform(lo, hi)
                 X = block_pose_on_table(scene, x, y, rng.uniform(-np.pi, np.pi))
-                if not np.all(ground_truth.in_view(ground_truth.project(block_corners(X)), image_margin_px)):
+                if not np.all(ground_truth.in_view(ground_truth.project(block_corners(X, scene.block_size)), image_margin_px)):
                     continue
                 if any(np.linalg.norm(X.translation()[:2] - P.translation()[:2]) < min_separation
                        for P in poses.values()):

@@ -20,6 +20,7 @@ world:
     table_top_z: 0.775
     blocks: []
     palm_marker: true
+    block_size: [0.035, 0.035, 0.11]
   control:
     time_step: 0.002
     arm_kp: [800.0, 800.0, 400.0, 400.0, 100.0, 100.0, 50.0]

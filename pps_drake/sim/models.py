@@ -5,6 +5,7 @@ the two are built from the same files and poses.
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,7 +23,7 @@ ROBOT_URL = f"package://{PACKAGE}/baxter_left_arm.urdf"
 TABLE_URL = f"package://{PACKAGE}/table.sdf"
 FLOOR_URL = f"package://{PACKAGE}/floor.sdf"
 MARKER_URL = f"package://{PACKAGE}/palm_marker.sdf"
-BLOCK_SIZE = (0.035, 0.035, 0.11)  # must match models/blocks/*.sdf
+BLOCK_SIZE = (0.035, 0.035, 0.11)  # the size in models/blocks/*.sdf (scene.block_size's default)
 TABLE_HALF = 0.913 / 2  # half the table top's side: must match models/table.sdf
 PALM_FRAME = "left_palm"
 GRIPPER_BASE_FRAME = "left_gripper_base"
@@ -50,6 +51,26 @@ def configure_package_map(package_map: PackageMap) -> PackageMap:
 
 def block_url(color: str) -> str:
     return f"package://{PACKAGE}/blocks/{color}_block.sdf"
+
+
+def block_sdf(color: str, size) -> str:
+    """The package's block model with its box resized to `size` (x, y, z, metres) and its inertia to match
+    (same mass, a solid box): SDFormat has no parameters, so another size is the same file rewritten."""
+    text = (models_dir() / "blocks" / f"{color}_block.sdf").read_text()
+    x, y, z = (float(v) for v in size)
+    mass = float(re.search(r"<mass>([^<]+)</mass>", text).group(1))
+    inertia = (f"<inertia><ixx>{mass * (y * y + z * z) / 12:.6g}</ixx><iyy>{mass * (x * x + z * z) / 12:.6g}</iyy>"
+               f"<izz>{mass * (x * x + y * y) / 12:.6g}</izz><ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia>")
+    text = re.sub(r"<inertia>.*?</inertia>", inertia, text, flags=re.S)
+    return re.sub(r"<box><size>[^<]+</size></box>", f"<box><size>{x:g} {y:g} {z:g}</size></box>", text)
+
+
+def load_block(parser: Parser, color: str, size) -> ModelInstanceIndex:
+    """One block: the package's file as it is at the default size, else that file resized."""
+    if tuple(float(v) for v in size) == BLOCK_SIZE:
+        return load_model(parser, block_url(color))
+    (instance,) = parser.AddModelsFromString(block_sdf(color, size), "sdf")
+    return instance
 
 
 def make_parser(plant: MultibodyPlant) -> Parser:
@@ -98,7 +119,7 @@ def add_scene(plant: MultibodyPlant, scene: SceneSettings, with_blocks: bool = T
                          plant.GetFrameByName("palm_marker", models.marker))
     if with_blocks:
         for color in scene.blocks:
-            models.blocks[color] = load_model(parser, block_url(color))
+            models.blocks[color] = load_block(parser, color, scene.block_size)
     return models
 
 
@@ -109,4 +130,4 @@ def robot_joints(plant: MultibodyPlant, robot: ModelInstanceIndex):
 
 def block_pose_on_table(scene: SceneSettings, x: float, y: float, yaw: float = 0.0) -> RigidTransform:
     """An upright block standing on the table top at world (x, y), turned by yaw about the vertical."""
-    return RigidTransform(RollPitchYaw(0.0, 0.0, yaw), [x, y, scene.table_top_z + BLOCK_SIZE[2] / 2 + 1e-4])
+    return RigidTransform(RollPitchYaw(0.0, 0.0, yaw), [x, y, scene.table_top_z + scene.block_size[2] / 2 + 1e-4])
