@@ -67,3 +67,20 @@ def test_a_sweep_pools_each_rates_trials_into_one_binomial_interval():
     assert np.allclose(s["pooled"]["ci95"], binomial_interval(2, 80))
     assert s["pooled"]["paper_against"] == "above"
     assert s["ci95"][0] == 0.0  # the t-interval over seeds, clipped to [0, 1] for a rate
+
+
+def test_the_report_keeps_held_in_figures_apart_from_predictions():
+    from pps_drake.report.tables import held_in_and_predicted
+    tables = {k: v for k, v in paper.EXPERIMENT_4.items() if k != "chosen"}
+    results = {"exp1": {"chain_edges_shorter_than_mean": 1600, "heuristic_edges_added": 12000},
+               "exp2": {"trajectories": 95, "cluster_sizes": {"bump": 20, "no_change": 265}},
+               "exp4": {"tables": tables, "meet_rates": paper_meet_rates()["meet_rates"], "observations": 306},
+               "exp5": {"placements_with_candidates": 32, "placements": 40},
+               "reach_reliability": {n: {"l": 0.4, "m": 0.5, "r": 0.5} for n in ("exp3", "exp5", "exp6", "exp7")},
+               "reach_trials": dict.fromkeys(("exp3", "exp5", "exp6", "exp7"), 40)}
+    text = "\n".join(held_in_and_predicted(results))
+    held, predicted = text.split("| predicted |")
+    assert "Exp 4 palm mask meets | 12.7% [9.5, 16.9] | 12.7% |" in held and "100 (95 for 20)" in held
+    assert "32 of 40 | 39 of 40" in held and "reach l" not in held
+    assert "| Exp 7 reach l | 40.0% [26.3, 55.4] | 100.0% | above |" in predicted
+    assert held_in_and_predicted({"seed": 0}) == []  # babbling not yet done: nothing to split

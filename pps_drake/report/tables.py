@@ -23,6 +23,7 @@ def report_markdown(results: dict, timings: dict, versions: dict) -> str:
     lines = ["# pps_drake: the paper reproduced (Juett and Kuipers 2019), ours beside the paper's", "",
              f"Seed {results['seed']}. Paper: one run on a physical Baxter, 40 placements per evaluation. Every "
              "figure here was measured in this run; the config is at the end.", ""]
+    lines += held_in_and_predicted(results)
     if "exp1" in results:
         s, p = results["exp1"], paper.EXPERIMENT_1
         lines += ["## Experiment 1: the PPS graph", "", "| | ours | paper |", "| --- | --- | --- |"]
@@ -70,6 +71,52 @@ def report_markdown(results: dict, timings: dict, versions: dict) -> str:
     lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()) + ".", "", "```yaml",
               results["config"].rstrip(), "```", ""]
     return "\n".join(lines)
+
+
+def held_in_and_predicted(results: dict) -> list[str]:
+    """The split of the paper's figures: those a set-up may be identified from (`pps-drake identify`), and
+    the predictions, never fitted; each of ours beside the paper's."""
+    held, predicted = [], []
+    if "exp1" in results:
+        e1 = results["exp1"]
+        held += [f"| Exp 1 chain edges shorter than μ_e | {e1['chain_edges_shorter_than_mean']:,} | "
+                 f"{paper.EXPERIMENT_1['chain_edges_shorter_than_mean']:,} |",
+                 f"| Exp 1 μ_e edges | {e1['heuristic_edges_added']:,} | {paper.EXPERIMENT_1['heuristic_edges_added']:,} |"]
+    if "exp2" in results:
+        e2, bumps = results["exp2"], results["exp2"]["cluster_sizes"]["bump"]
+        per_21 = f"{21 * e2['trajectories'] / bumps:.0f}" if bumps else "n/a (no bump)"
+        held.append(f"| Exp 2 trajectories per 21 bumps | {per_21} ({e2['trajectories']} for {bumps}) | "
+                    f"{paper.EXPERIMENT_2['trajectories']} |")
+        rates, n = results["exp4"]["meet_rates"], results["exp4"]["observations"]
+        theirs = paper_meet_rates()
+        for kind in ("palm", "hand", "edge"):
+            for test in ("mask", "depth"):
+                held.append(f"| Exp 4 {kind} {test} meets | {rate_cell(rates[kind][test], n)} | "
+                            f"{theirs['meet_rates'][kind][test]:.1%} |")
+        e5 = results["exp5"]
+        held.append(f"| Exp 5 placements with a candidate | {e5['placements_with_candidates']} of {e5['placements']} | "
+                    f"{paper.EXPERIMENT_5_PLACEMENTS_WITH_CANDIDATES} of 40 |")
+        for name in REACH_SETS:
+            l_rate, trials = results["reach_reliability"][name]["l"], results["reach_trials"][name]
+            interval = binomial_interval(count_of(l_rate, trials), trials)
+            predicted.append(f"| Exp {name[3:]} reach l | {rate_cell(l_rate, trials)} | "
+                             f"{_pct(paper.REACH_RELIABILITY[name])} | {against(paper.REACH_RELIABILITY[name], interval)} |")
+    if "grasp" in results:
+        for name, g in results["grasp"].items():
+            theirs, n = paper.GRASP_OUTCOMES[name][0], g["trials"]
+            interval = binomial_interval(count_of(g["outcomes"]["grasp"], n), n)
+            predicted.append(f"| {paper.GRASP_SET_TITLES[name]} grasps | {rate_cell(g['outcomes']['grasp'], n)} | "
+                             f"{_pct(theirs)} | {against(theirs, interval)} |")
+    if not held:
+        return []
+    lines = ["## Held in and predicted", "",
+             "Held in: the figures from which the paper's unreported set-up (camera, table, blocks, depth range) may "
+             "be identified (`pps-drake identify`, docs/experiments.md). Predicted: every other figure, never "
+             "fitted to the paper's.", "", "| held in | ours | paper |", "| --- | --- | --- |", *held, ""]
+    if predicted:
+        lines += ["| predicted | ours [95 % CI] | paper | paper against ours |", "| --- | --- | --- | --- |",
+                  *predicted, ""]
+    return lines
 
 
 # ---- the paper's tables, ours beside its (shared by report.md, reach.md and grasp.md) --------------------
