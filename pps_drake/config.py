@@ -29,9 +29,11 @@ BLOCK_COLORS = ("red", "green", "blue")
 class CameraSettings:
     """The fixed RGB-D camera, placed by a position and a point it looks at (world frame, metres).
 
-    The paper reports neither the pose nor the lens (unknowns of `pps-drake identify`). The default is
-    above and in front of Baxter's head, looking down at the table: it holds the whole reachable table top
-    and the home hand, and sees the palm marker in most poses.
+    The paper reports neither the pose nor the lens. The default is above and in front of Baxter's head,
+    looking down at the table: it holds the whole reachable table top and the home hand, and sees the palm
+    marker in most poses. `pps-drake identify` found a camera closer to the paper's held-in figures (the
+    profile `identified`: 1.40 m high over the table's near edge, 50 degrees), which leaves the home hand
+    out of view (docs/experiments.md).
     """
     width: int = 160
     height: int = 120

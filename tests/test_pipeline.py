@@ -20,6 +20,13 @@ def test_the_paper_profile_is_the_default_config_and_the_quick_one_is_small():
         profile_path("huge")
 
 
+def test_the_identified_profile_is_the_paper_s_with_the_identified_camera_only():
+    from pps_drake.experiments.identify_study import ONE_AT_A_TIME, changes_from
+    identified = load_profile("identified")
+    changes = dict(next(c for name, c in ONE_AT_A_TIME["camera"] if name == "camera lower, 50 deg"))
+    assert changes_from(identified, RunConfig()) == changes
+
+
 def test_same_seed_same_results_and_unchanged_stages_are_skipped(tmp_path, caplog):
     caplog.set_level(logging.INFO, logger="pps_drake")
     quick = load_profile("quick")  # its first stage, on a smaller graph to keep the suite fast

@@ -2,11 +2,11 @@
 
 Every checkpoint carries a schema and the fingerprint of the run it belongs to (the config sections,
 seed and inputs its results depend on); another run's checkpoint is refused with one line, never used.
-Each save keeps the one before it (`NAME.prev`): a checkpoint damaged on disk (truncated, corrupt) is set
-aside, renamed and never deleted, with a warning, and the run resumes from the previous one, or starts
-over. The trial experiments keep their records in a journal, `TrialCheckpoint`: a header line {schema,
-stage, fingerprint}, then one line {key, record} per trial, appended as each trial ends, so that saving a
-trial costs its own line and not the whole stage again.
+A checkpoint damaged on disk (truncated, corrupt) is set aside, renamed and never deleted, with a warning.
+Babbling's checkpoint is one file, and each save keeps the one before it (`NAME.prev`), from which a run
+resumes when the newest is damaged. The trial experiments keep their records in a journal,
+`TrialCheckpoint`: a header line {schema, stage, fingerprint}, then one line {key, record} per trial,
+appended as each trial ends, so that saving a trial costs its own line and not the whole stage again.
 """
 from __future__ import annotations
 
@@ -151,7 +151,7 @@ class TrialCheckpoint:
                 self.records[entry["key"]] = entry["record"]
             except (ValueError, KeyError, TypeError, AttributeError, PpsError):
                 damaged += 1
-        if damaged or not lines[-1] == "":
+        if damaged or lines[-1] != "":
             set_aside(self.path, f"{damaged} damaged trial line(s)")
             log.warning(f"resuming from the {len(self.records)} whole trials of {self.path.name}")
             self._rewrite()
