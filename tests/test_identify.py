@@ -68,6 +68,7 @@ def test_held_in_statistics_are_counts_of_the_paper_s_kinds_and_deterministic(sm
         assert total is None or 0 <= count <= total
     assert first["statistics"]["exp4.palm.mask"][1] == first["details"]["exp2_observations"] <= 18
     assert first["statistics"]["exp5.placements_with_candidates"][1] == 3
+    assert first["details"]["home_palm_seen"] is True  # today's camera sees the hand at home, by design
     assert held_in_statistics(config, graph, trajectories=6) == first
 
 
@@ -109,7 +110,8 @@ def test_identify_writes_its_study_and_a_rerun_reuses_each_set_up(tmp_path):
     assert study["nodes_for_paper_density"] is None  # the N set-ups also change reach.trials: no pure N series
     for name in ("identify.json", "identify.md", "identify.png"):
         assert (out / name).stat().st_size > 0
-    assert "| **paper** |" in (out / "identify.md").read_text()
+    assert "| **paper** |" in (out / "identify.md").read_text() and "home hand seen" in (out / "identify.md").read_text()
+    assert study["closest_with_home_palm_seen"] in {"today", "N 90", "wide lens"}
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("setups/*/statistics.json")}
     again = run("identify", "--out", str(out), "--grid", str(grid), "--trajectories", "3", "--json")
     assert again.returncode == 0 and json.loads(again.stdout)["setups"] == study["setups"]

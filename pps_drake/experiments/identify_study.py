@@ -196,6 +196,8 @@ def run_study(specs: list[SetupSpec], out: str | Path, workers: int = 0, progres
         setups.append({**result, "changes": changes_from(spec.config, base)})
     return {"paper": {k: list(v) for k, v in paper_statistics().items()}, "setups": setups,
             "closest": min(setups, key=lambda s: s["distance"])["name"],
+            "closest_with_home_palm_seen": min((s for s in setups if s["details"].get("home_palm_seen")),
+                                               key=lambda s: s["distance"], default={"name": None})["name"],
             "nodes_for_paper_density": nodes_for_paper_density(setups)}
 
 

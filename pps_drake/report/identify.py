@@ -36,13 +36,15 @@ def markdown(study: dict) -> str:
              "Estimated without dynamics (pps_drake/experiments/identify.py): a bump is the robot entering a block "
              "along the path; the meet rates use the planned final node. Distance: the root mean square of the log "
              "ratios to the paper's figures (0 is the paper).", "",
-             "| set-up | unknown | distance | " + " | ".join(LABELS[k] for k in keys) + " |",
-             "| --- | --- | --- | " + " | ".join("---" for _ in keys) + " |",
-             "| **paper** | | 0 | " + " | ".join(cell(paper[k]) for k in keys) + " |"]
+             "| set-up | unknown | distance | home hand seen | " + " | ".join(LABELS[k] for k in keys) + " |",
+             "| --- | --- | --- | --- | " + " | ".join("---" for _ in keys) + " |",
+             "| **paper** | | 0 | | " + " | ".join(cell(paper[k]) for k in keys) + " |"]
     for s in sorted(study["setups"], key=lambda s: s["distance"]):
-        lines.append(f"| {s['name']} | {s['unknown']} | {s['distance']:.2f} | "
+        seen = {True: "yes", False: "**no**"}.get(s["details"].get("home_palm_seen"), "?")
+        lines.append(f"| {s['name']} | {s['unknown']} | {s['distance']:.2f} | {seen} | "
                      + " | ".join(cell(s["statistics"][k]) for k in keys) + " |")
-    lines += ["", f"Closest to the paper: **{study['closest']}**.", ""]
+    lines += ["", f"Closest to the paper: **{study['closest']}**. Closest with the home hand in the agent's view (the "
+                  f"home pose was chosen for today's camera): **{study.get('closest_with_home_palm_seen')}**.", ""]
     nodes = study.get("nodes_for_paper_density")
     if nodes:
         lines += [f"Node density: μ_e edges grow as N² on one set-up (fitted over its N set-ups: "
