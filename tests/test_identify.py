@@ -117,3 +117,7 @@ def test_identify_writes_its_study_and_a_rerun_reuses_each_set_up(tmp_path):
     assert again.returncode == 0 and json.loads(again.stdout)["setups"] == study["setups"]
     assert {p: p.stat().st_mtime_ns for p in out.glob("setups/*/statistics.json")} == stamps  # reused, not redone
     assert load_run_config_text((out / "setups" / "wide-lens" / "config.yaml").read_text()).world.camera.fov_y_degrees == 60.0
+    grid.write_text(grid.read_text().replace("fov_y_degrees: 60.0", "fov_y_degrees: 55.0"))  # same name, other set-up
+    refused = run("identify", "--out", str(out), "--grid", str(grid), "--trajectories", "3")
+    assert refused.returncode == 2 and "holds the work of another set-up" in refused.stderr
+    assert refused.stderr.count("\n") == 1 and refused.stderr.startswith("pps-drake: error: ")

@@ -25,7 +25,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from pps_drake.config import RunConfig, dump_config, load_run_config_text
-from pps_drake.errors import ConfigError
+from pps_drake.errors import ConfigError, PpsError
 from pps_drake.experiments.identify import EXP2_TRAJECTORIES, distance, held_in_statistics, paper_statistics
 from pps_drake.experiments.pool import TrialPool
 from pps_drake.fileio import write_atomic, write_json
@@ -148,19 +148,22 @@ class SetupJob:
 
 
 def run_setup(job: SetupJob) -> dict:
-    """One set-up: babbled into its folder (resumable), measured, and its statistics kept there."""
+    """One set-up: babbled into its folder (resumable), measured, and its statistics kept there; statistics of
+    another Exp 2 length are measured again on the same graph (`run_study` refuses another config's folder)."""
     from pps_drake.agent.graph import PPSGraph
     from pps_drake.experiments.babble import babble
     folder = Path(job.folder)
-    done = folder / "statistics.json"
+    stored, done = folder / "config.yaml", folder / "statistics.json"
     if done.is_file():
-        return json.loads(done.read_text())
+        result = json.loads(done.read_text())
+        if result["details"]["exp2_trajectories"] == job.trajectories:
+            return result
+    write_atomic(stored, job.config_yaml)  # first: the graph and statistics beside it are this config's
     config = load_run_config_text(job.config_yaml)
     graph_path = folder / "graph.npz"
     graph = PPSGraph.load(graph_path) if graph_path.is_file() else babble(config, graph_path)
     measured = held_in_statistics(config, graph, trajectories=job.trajectories)
     result = {"name": job.name, "unknown": job.unknown, **measured, "distance": distance(measured["statistics"])}
-    write_atomic(folder / "config.yaml", job.config_yaml)
     write_json(done, result)
     return result
 
@@ -181,6 +184,11 @@ def run_study(specs: list[SetupSpec], out: str | Path, workers: int = 0, progres
         raise ConfigError("two set-ups' names give the same folder name; name them apart")
     jobs = [SetupJob(s.name, s.unknown, dump_config(s.config.validate()), str(out / "setups" / k), trajectories)
             for s, k in zip(specs, slugs)]
+    for job in jobs:  # before any work: a folder of another set-up of the same name is never reused or overwritten
+        stored = Path(job.folder) / "config.yaml"
+        if stored.is_file() and stored.read_text() != job.config_yaml:
+            raise PpsError(f"{job.folder} holds the work of another set-up named {job.name!r} (its config differs); "
+                           "delete the folder or rename the set-up")
     results: dict[str, dict] = {}
     progress = progress or (lambda *a: None)
     progress("identify", 0, len(jobs))
