@@ -27,8 +27,8 @@ import numpy as np
 from pps_drake.agent import reach
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.perception import perceive_objects
-from pps_drake.agent.policies import plan_of
 from pps_drake.config import RunConfig
+from pps_drake.experiments.reach_experiments import exp2_trajectory
 from pps_drake.experiments.trial_world import TrialWorld
 from pps_drake.report import paper
 from pps_drake.sim.models import robot_joints
@@ -114,9 +114,8 @@ def held_in_statistics(config: RunConfig, graph: PPSGraph, trajectories: int = E
     home_q = graph.q[graph.home]
     bumps, observations = 0, []
     for u in range(trajectories):
-        poses = world.place_blocks(np.random.default_rng([seed, 2, u, 0]))
-        n_f = int(np.random.default_rng([seed, 2, u, 1]).integers(graph.n_nodes))
-        plan = plan_of(graph, (n_f, None, {"policy": "random node"}))
+        placement_key, plan = exp2_trajectory(graph, seed, u)
+        poses = world.place_blocks(np.random.default_rng(list(placement_key)))
         waypoints, _ = plan.waypoints(graph)
         bumps += len(geometry.touched(poses, np.asarray(waypoints)[:, :7], home_q, config.world.home_aperture))
         for target in home_objects(world, graph, config, poses):

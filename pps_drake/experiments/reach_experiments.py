@@ -17,7 +17,7 @@ from pps_drake.agent import reach
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.jacobian import scaled_centers
 from pps_drake.agent.perception import unpack_masks
-from pps_drake.agent.policies import plan_of
+from pps_drake.agent.policies import Plan, plan_of
 from pps_drake.config import RunConfig, stage_fingerprint
 from pps_drake.experiments.checkpoint import TrialCheckpoint
 from pps_drake.experiments.graph_world import require_graph_world
@@ -28,6 +28,13 @@ from pps_drake.experiments.trial_world import agent_depth_scale
 from pps_drake.runlock import RunLock
 
 EXP2_LOOKAHEAD = 4  # Exp 2 runs at most this many workers' worth of trajectories ahead of the stopping rule
+
+
+def exp2_trajectory(graph: PPSGraph, seed: int, u: int) -> tuple[tuple, Plan]:
+    """Exp 2's u-th trajectory as the experimenter seeds it: the rng key of the three blocks' placement, and
+    the plan to a random final node (each from its own rng key)."""
+    n_f = int(np.random.default_rng([seed, 2, u, 1]).integers(graph.n_nodes))
+    return (seed, 2, u, 0), plan_of(graph, (n_f, None, {"policy": "random node"}))
 
 
 def exp2_observations(graph: PPSGraph, trajectories: list[dict], boundary: float, scale: float) -> list[dict]:
@@ -74,9 +81,6 @@ class ReachExperiments:
                        + f"graph nodes {graph.n_nodes} edges {len(graph.edges)} q-sum {graph.q.sum():.12g}")
         self.checkpoint = TrialCheckpoint(self.out / "reach.checkpoint.jsonl", "reach", fingerprint)
 
-    def _rng(self, *key) -> np.random.Generator:
-        return np.random.default_rng([self.config.seed, *key])
-
     def _exp2_records(self) -> list[dict]:
         saved, records = self.checkpoint.records, []
         while f"exp2/{len(records)}" in saved:
@@ -103,9 +107,8 @@ class ReachExperiments:
         window = 1 if pool.workers == 1 else EXP2_LOOKAHEAD * pool.workers  # one worker runs in this process
 
         def submit(u: int) -> None:
-            n_f = int(self._rng(2, u, 1).integers(graph.n_nodes))
-            plan = plan_of(graph, (n_f, None, {"policy": "random node"}))
-            ahead[u] = pool.submit(TrialJob(f"exp2/{u}", (seed, 2, u, 0), tuple(s.exp2_blocks), False, FixedPlan(plan)))
+            placement_key, plan = exp2_trajectory(graph, seed, u)
+            ahead[u] = pool.submit(TrialJob(f"exp2/{u}", placement_key, tuple(s.exp2_blocks), False, FixedPlan(plan)))
         while not reach.exploration_done(clusters, s.exp2_min_bumps) and len(records) < s.exp2_max_trajectories:
             t = len(records)
             while True:
