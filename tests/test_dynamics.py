@@ -91,6 +91,8 @@ def test_a_side_swipe_bumps_the_block_and_the_fingers_stay_open_without_the_refl
     assert log.hand_touched("red", HAND_BODIES)
     assert world.port("reflex_active").Eval(context)[0] == 0.0
     assert world.port("proprioception").Eval(context)[7] > 95.0
+    world.reset(context, path[0][:7])  # the next trial's log starts empty
+    assert not world.contact_monitor.log(world.contact_monitor.GetMyContextFromRoot(context)).touched_by
 
 
 def test_contact_monitor_is_silent_when_nothing_touches(dynamic_config):

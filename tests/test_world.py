@@ -30,6 +30,24 @@ def test_both_modes_expose_the_same_named_ports(mode):
     assert (color.width(), color.height(), depth.width(), depth.height()) == (160, 120, 160, 120)
 
 
+def test_the_dynamic_worlds_camera_sees_what_the_kinematic_worlds_sees(truth):
+    """The dynamic world renders a copy of its scene, posed from the simulated plant: the same pixels,
+    depths and labels as the kinematic world, whose one SceneGraph renders; the simulated one has no renderer."""
+    scene = SceneSettings(blocks=["red", "green"], palm_marker=False)
+    worlds = [build_world(WorldConfig(mode=mode, scene=scene)) for mode in ("kinematic", "dynamic")]
+    assert worlds[1].scene_graph.RendererCount() == 0
+    q = random_valid_configurations(truth, 3, seed=11)[-1]
+    blocks = sample_unoccluded_placements(worlds[0], truth, np.random.default_rng(4))
+    images = []
+    for world in worlds:
+        context = world.create_context(q=q, block_poses=blocks)
+        images.append([np.array(world.port(name).Eval(context).data)
+                       for name in ("color_image", "depth_image", "label_image")])
+    for kinematic, dynamic in zip(*images):
+        assert np.array_equal(kinematic, dynamic)
+    assert (images[1][2] == visual_label(worlds[1], worlds[1].plant.GetBodyByName("l_gripper_l_finger_tip"))).any()
+
+
 def test_kinematic_agent_is_placed_at_each_node_and_perceives_only_marked_nodes(kinematic_world, truth):
     percepts = []
     world = build_world(WorldConfig(mode="kinematic"), on_percept=percepts.append)

@@ -7,38 +7,37 @@ from dataclasses import dataclass, field
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.multibody.tree import BodyIndex
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from pps_drake.sim.models import SceneModels
 
 
-@dataclass(frozen=True)
+@dataclass
 class ContactLog:
-    """Per block colour: the robot bodies that touched it, and the time of the first contact.
-
-    Immutable: Drake clones a system's abstract state at every update, and an immutable log is its own
-    clone; an update that finds something new makes a new log."""
+    """Per block colour: the robot bodies that touched it, and the time of the first contact."""
     touched_by: dict[str, frozenset] = field(default_factory=dict)
     first_time: dict[str, float] = field(default_factory=dict)
 
     def hand_touched(self, color: str, hand_bodies) -> bool:
         return bool(self.touched_by.get(color, frozenset()) & set(hand_bodies))
 
-    def with_touches(self, touches: list[tuple[str, str]], t: float) -> ContactLog:
-        """This log with (colour, robot body) touches at time t; itself if they are all known."""
-        if all(body in self.touched_by.get(color, ()) for color, body in touches):
-            return self
-        touched = dict(self.touched_by)
+    def add(self, touches: list[tuple[str, str]], t: float) -> None:
+        """Record (colour, robot body) touches at time t."""
         for color, body in touches:
-            touched[color] = touched.get(color, frozenset()) | {body}
-        return ContactLog(touched, {**{color: t for color, _ in touches}, **self.first_time})
+            self.touched_by[color] = self.touched_by.get(color, frozenset()) | {body}
+            self.first_time.setdefault(color, t)
 
-    def __deepcopy__(self, memo):
-        return self
+    def clear(self) -> None:
+        self.touched_by.clear()
+        self.first_time.clear()
 
 
 class ContactMonitor(LeafSystem):
-    """Reads the plant's contact results every `period` and logs robot-block contacts (scoring only)."""
+    """Reads the plant's contact results every `period` and logs robot-block contacts (scoring only).
+
+    The log lives in a cache entry that depends on nothing, added to by a publish event, as Drake's own
+    `VectorLogSink` keeps its log: an update event would instead copy the world's whole state at every
+    step, about 5 % of a grasp trial's time."""
 
     def __init__(self, plant: MultibodyPlant, models: SceneModels, period: float):
         super().__init__()
@@ -48,14 +47,20 @@ class ContactMonitor(LeafSystem):
         self._geometry_body = {g: index for index in list(self._robot_bodies) + list(self._block_bodies)
                                for g in plant.GetCollisionGeometriesForBody(plant.get_body(BodyIndex(index)))}
         self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
-        self._log = self.DeclareAbstractState(AbstractValue.Make(ContactLog()))
-        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        self._log = self.DeclareCacheEntry("contact_log", ValueProducer(allocate=lambda: AbstractValue.Make(ContactLog()),
+                                                                         calc=lambda context, value: None),
+                                           {self.nothing_ticket()})
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._update)
 
     def log(self, context) -> ContactLog:
-        return context.get_abstract_state(self._log).get_value()
+        return self._mutable_log(context)
 
     def reset(self, context) -> None:
-        context.get_mutable_abstract_state(self._log).set_value(ContactLog())
+        self._mutable_log(context).clear()
+
+    def _mutable_log(self, context) -> ContactLog:
+        # Storage, never computed: the entry stays "out of date", the state in which Drake lets it be changed.
+        return self._log.get_mutable_cache_entry_value(context).GetMutableValueOrThrow()
 
     def touching(self, context) -> dict[str, set]:
         """Per block colour, the robot bodies in contact with it now."""
@@ -80,10 +85,8 @@ class ContactMonitor(LeafSystem):
             surface = results.hydroelastic_contact_info(i).contact_surface()
             yield self._geometry_body.get(surface.id_M(), -1), self._geometry_body.get(surface.id_N(), -1)
 
-    def _update(self, context, state) -> None:
+    def _update(self, context) -> None:
         touches = [(self._block_bodies[block], self._robot_bodies[robot])
                    for robot, block in self._touches(self.get_input_port(0).Eval(context))]
-        log = self.log(context)
-        new = log.with_touches(touches, context.get_time()) if touches else log
-        if new is not log:
-            state.get_mutable_abstract_state(self._log).set_value(new)
+        if touches:
+            self._mutable_log(context).add(touches, context.get_time())

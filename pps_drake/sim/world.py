@@ -3,7 +3,10 @@
 - kinematic: no dynamics. The robot is placed at the commanded configuration
   (MultibodyPositionToGeometryPose drives SceneGraph). For babbling in the empty scene.
 - dynamic: a discrete MultibodyPlant (SAP) with contact; the arm and fingers track the command through
-  the plant's joint PD controllers. For bumping and grasping.
+  the plant's joint PD controllers. For bumping and grasping. The camera renders a copy of the scene
+  (a plant of its own, posed from the simulated plant's positions) that is posed only when an image
+  is asked for: a renderer in the simulated SceneGraph would have its poses updated at every contact
+  step, a quarter of a step's time, though the agent looks only at its nodes.
 
 In both, the agent (a LeafSystem) sees `proprioception`, `color_image`, `depth_image` and
 `palmar_signal`, and outputs `commanded_configuration`; the Palmar reflex sits between that command and
@@ -227,12 +230,13 @@ def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False
     plant.Finalize()
     robot_position_indices = np.array([j.position_start() for j in joints])
 
-    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
+    rendered = add_render_copy(builder, plant, config) if dynamic else scene_graph
+    rendered.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
     color_camera, depth_camera = camera_config(config.camera).MakeCameras()
-    camera = builder.AddSystem(RgbdSensor(scene_graph.world_frame_id(), camera_pose(config.camera),
+    camera = builder.AddSystem(RgbdSensor(rendered.world_frame_id(), camera_pose(config.camera),
                                           color_camera, depth_camera))
     camera.set_name("camera")
-    builder.Connect(scene_graph.get_query_output_port(), camera.query_object_input_port())
+    builder.Connect(rendered.get_query_output_port(), camera.query_object_input_port())
 
     block_geometries = [g for m in models.blocks.values() for b in plant.GetBodyIndices(m)
                         for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))]
@@ -313,6 +317,25 @@ def build_world(config: WorldConfig, on_percept=None, log_commands: bool = False
                  placement=placement, robot_position_indices=robot_position_indices,
                  _plant_scratch=plant.CreateDefaultContext(), command_logger=command_logger,
                  meshcat_visualizer=visualizer)
+
+
+def add_render_copy(builder: DiagramBuilder, plant: MultibodyPlant, config: WorldConfig) -> SceneGraph:
+    """A SceneGraph for the camera alone, holding a kinematic copy of `plant`'s scene posed from its state.
+
+    The copy is built from the same description in the same order, so its positions, render labels and
+    geometry poses are the simulated plant's own."""
+    rendered = builder.AddSystem(SceneGraph(SceneGraphConfig()))
+    rendered.set_name("render_scene_graph")
+    copy = MultibodyPlant(0.0)
+    copy.set_name("render_plant")
+    copy.RegisterAsSourceForSceneGraph(rendered)
+    add_scene(copy, config.scene)
+    copy.Finalize()
+    to_pose = builder.AddSystem(MultibodyPositionToGeometryPose(copy, input_multibody_state=True))
+    to_pose.set_name("render_poses")
+    builder.Connect(plant.get_state_output_port(), to_pose.get_input_port())
+    builder.Connect(to_pose.get_output_port(), rendered.get_source_pose_port(copy.get_source_id()))
+    return rendered
 
 
 def add_controllers(plant: MultibodyPlant, models: SceneModels, config: WorldConfig) -> None:
