@@ -289,8 +289,8 @@ def _add_config_choice(parser: argparse.ArgumentParser) -> None:
     from pps_drake.pipeline import PROFILES
     choice = parser.add_mutually_exclusive_group()
     choice.add_argument("--profile", choices=PROFILES, default=None,
-                        help="quick (the default: minutes), paper (N = 3000, 40 placements) or identified (the "
-                             "paper profile in the set-up `pps-drake identify` found closest to the paper)")
+                        help="quick (the default: minutes), paper (N = 3000, 40 placements) or handpicked (the "
+                             "paper profile in the set-up chosen by hand before `pps-drake identify`)")
     choice.add_argument("--config", default=None, help="a RunConfig YAML file instead of a profile "
                                                        "(copy one from pps_drake/profiles/)")
 

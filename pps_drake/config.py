@@ -29,19 +29,19 @@ BLOCK_COLORS = ("red", "green", "blue")
 class CameraSettings:
     """The fixed RGB-D camera, placed by a position and a point it looks at (world frame, metres).
 
-    The paper reports neither the pose nor the lens. The default is above and in front of Baxter's head,
-    looking down at the table: it holds the whole reachable table top and the home hand, and sees the palm
-    marker in most poses. `pps-drake identify` found a camera closer to the paper's held-in figures (the
-    profile `identified`: 1.40 m high over the table's near edge, 50 degrees), which leaves the home hand
-    out of view (docs/experiments.md).
+    The paper reports neither the pose nor the lens. The default is the camera `pps-drake identify` found
+    closest to the paper's held-in figures: 1.40 m high over the table's near edge, a 50 degree view. It
+    holds the table top and the hand in most poses, but not the hand at home. The study started from a
+    camera above and in front of Baxter's head (2.05 m, 45 degrees), which holds the home hand too; it
+    stays as the profile `handpicked` (docs/experiments.md).
     """
     width: int = 160
     height: int = 120
     # A Kinect-class sensor's colour view is about 62 x 48 degrees, its depth view about 58 x 45; other RGB-D
     # sensors of the time range from about 40 (zoomed) to 70 degrees vertically: 20..75 is allowed.
-    fov_y_degrees: float = 45.0
+    fov_y_degrees: float = 50.0
     # Mounted on a tripod or on Baxter's head: within 3 m of the robot's base and 0.2..2.5 m above the floor.
-    position: list[float] = field(default_factory=lambda: [0.25, 0.05, 2.05])
+    position: list[float] = field(default_factory=lambda: [0.55, 0.05, 1.40])
     look_at: list[float] = field(default_factory=lambda: [0.75, 0.05, 0.80])
     # The depth sensor's working range (m): nearer or farther surfaces return no depth. A Kinect returns
     # nothing nearer than about 0.5 m (0.4 m in near mode) and little beyond 4-6 m; 0.1 is an ideal sensor.

@@ -34,7 +34,7 @@ from pps_drake.logs import log
 from pps_drake.runlock import RunLock
 
 STAGES = ("babble", "reach", "grasp", "analysis")
-PROFILES = ("quick", "paper", "identified")
+PROFILES = ("quick", "paper", "handpicked")
 
 
 def profile_path(name: str) -> Path:

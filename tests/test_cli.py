@@ -6,6 +6,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import handpicked
+from pydrake.common.yaml import yaml_dump_typed
 
 from pps_drake.cli import main, make_parser
 from pps_drake.config import dump_config
@@ -28,7 +30,9 @@ def test_help_lists_every_subcommand_and_each_has_help():
 
 def test_scene_writes_images_and_facts(tmp_path):
     out = tmp_path / "scene"
-    assert main(["scene", "--out", str(out), "--seed", "1"]) == 0
+    world = tmp_path / "handpicked.yaml"  # a camera that sees the hand at home (the defaults' does not)
+    world.write_text(yaml_dump_typed(handpicked()))
+    assert main(["scene", "--out", str(out), "--seed", "1", "--config", str(world)]) == 0
     for name in ("rgb.png", "depth.png", "label.png", "scene.json", "config.yaml"):
         assert (out / name).stat().st_size > 0
     scene = json.loads((out / "scene.json").read_text())

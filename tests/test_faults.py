@@ -24,6 +24,8 @@ from pps_drake.experiments.graph_world import require_graph_world
 from pps_drake.runlock import RunLock
 
 TINY = """seed: 3
+world:  # the hand-picked set-up, on which the kill delays below were timed
+  camera: {position: [0.25, 0.05, 2.05], fov_y_degrees: 45.0}
 babble:
   nodes: 80
   checkpoint_every: 20

@@ -68,7 +68,7 @@ def test_held_in_statistics_are_counts_of_the_paper_s_kinds_and_deterministic(sm
         assert total is None or 0 <= count <= total
     assert first["statistics"]["exp4.palm.mask"][1] == first["details"]["exp2_observations"] <= 18
     assert first["statistics"]["exp5.placements_with_candidates"][1] == 3
-    assert first["details"]["home_palm_seen"] is True  # today's camera sees the hand at home, by design
+    assert first["details"]["home_palm_seen"] is True  # the hand-picked camera sees the hand at home, by design
     assert held_in_statistics(config, graph, trajectories=6) == first
 
 
@@ -97,7 +97,8 @@ def test_a_bad_grid_is_one_line(tmp_path):
 def test_identify_writes_its_study_and_a_rerun_reuses_each_set_up(tmp_path):
     grid = tmp_path / "grid.yaml"
     grid.write_text("setups:\n"
-                    "  - {name: today, unknown: none, config: {babble: {nodes: 60}, reach: {trials: 2}}}\n"
+                    "  - {name: hand-picked, unknown: none, config: {babble: {nodes: 60}, reach: {trials: 2},"
+                    " world: {camera: {position: [0.25, 0.05, 2.05], fov_y_degrees: 45.0}}}}\n"
                     "  - {name: N 90, unknown: nodes, config: {babble: {nodes: 90}, reach: {trials: 2}}}\n"
                     "  - {name: wide lens, unknown: camera, config: {babble: {nodes: 60}, reach: {trials: 2},"
                     " world: {camera: {fov_y_degrees: 60.0}}}}\n")
@@ -105,13 +106,13 @@ def test_identify_writes_its_study_and_a_rerun_reuses_each_set_up(tmp_path):
     first = run("identify", "--out", str(out), "--grid", str(grid), "--trajectories", "3", "--workers", "2", "--json")
     assert first.returncode == 0, first.stderr
     study = json.loads(first.stdout)
-    assert [s["name"] for s in study["setups"]] == ["today", "N 90", "wide lens"]
+    assert [s["name"] for s in study["setups"]] == ["hand-picked", "N 90", "wide lens"]
     assert study["setups"][2]["changes"]["world.camera.fov_y_degrees"] == 60.0
     assert study["nodes_for_paper_density"] is None  # the N set-ups also change reach.trials: no pure N series
     for name in ("identify.json", "identify.md", "identify.png"):
         assert (out / name).stat().st_size > 0
     assert "| **paper** |" in (out / "identify.md").read_text() and "home hand seen" in (out / "identify.md").read_text()
-    assert study["closest_with_home_palm_seen"] in {"today", "N 90", "wide lens"}
+    assert study["closest_with_home_palm_seen"] == "hand-picked"  # the only camera here that sees it
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("setups/*/statistics.json")}
     again = run("identify", "--out", str(out), "--grid", str(grid), "--trajectories", "3", "--json")
     assert again.returncode == 0 and json.loads(again.stdout)["setups"] == study["setups"]

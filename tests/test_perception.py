@@ -1,7 +1,7 @@
 """The agent's perception, checked against the renderer's label image (which the agent never sees)."""
 import numpy as np
 import pytest
-from conftest import random_valid_configurations
+from conftest import handpicked, random_valid_configurations
 
 from pps_drake.agent.perception import (
     SelfColorModel,
@@ -12,7 +12,7 @@ from pps_drake.agent.perception import (
     perceive_objects,
     unpack_masks,
 )
-from pps_drake.config import PerceptionSettings, SceneSettings, WorldConfig
+from pps_drake.config import PerceptionSettings, SceneSettings
 from pps_drake.experiments.placement import sample_unoccluded_placements
 from pps_drake.sim.ground_truth import GroundTruth
 from pps_drake.sim.labels import visual_label, visual_labels
@@ -67,7 +67,7 @@ def test_palm_mask_and_centre_match_the_marker(kinematic_world, truth, frames, m
 
 
 def test_blocks_are_found_by_their_novel_colours(truth, model):
-    config = WorldConfig(scene=SceneSettings(blocks=["red", "green", "blue"]))
+    config = handpicked(scene=SceneSettings(blocks=["red", "green", "blue"]))
     world = build_world(config)
     poses = sample_unoccluded_placements(world, GroundTruth(config), np.random.default_rng(3))
     context = world.create_context(block_poses=poses)

@@ -20,11 +20,13 @@ def test_the_paper_profile_is_the_default_config_and_the_quick_one_is_small():
         profile_path("huge")
 
 
-def test_the_identified_profile_is_the_paper_s_with_the_identified_camera_only():
-    from pps_drake.experiments.identify_study import ONE_AT_A_TIME, changes_from
-    identified = load_profile("identified")
-    changes = dict(next(c for name, c in ONE_AT_A_TIME["camera"] if name == "camera lower, 50 deg"))
-    assert changes_from(identified, RunConfig()) == changes
+def test_the_defaults_are_the_hand_picked_set_up_with_the_camera_the_study_found_closest():
+    from pps_drake.experiments.identify_study import HANDPICKED, ONE_AT_A_TIME, changes_from, study_base, with_changes
+    handpicked = load_profile("handpicked")
+    assert changes_from(handpicked, RunConfig()) == HANDPICKED
+    assert dump_config(handpicked) == dump_config(study_base())
+    identified = dict(next(c for name, c in ONE_AT_A_TIME["camera"] if name == "camera lower, 50 deg"))
+    assert dump_config(with_changes(handpicked, identified)) == dump_config(RunConfig())
 
 
 def test_same_seed_same_results_and_unchanged_stages_are_skipped(tmp_path, caplog):

@@ -1,7 +1,7 @@
 """The kinematic world: its named ports, the agent's path following and percepts, and the camera's truth."""
 import numpy as np
 import pytest
-from conftest import random_valid_configurations
+from conftest import handpicked, random_valid_configurations
 from pydrake.systems.analysis import Simulator
 
 from pps_drake.config import SceneSettings, WorldConfig
@@ -34,7 +34,7 @@ def test_the_dynamic_worlds_camera_sees_what_the_kinematic_worlds_sees(truth):
     """The dynamic world renders a copy of its scene, posed from the simulated plant: the same pixels,
     depths and labels as the kinematic world, whose one SceneGraph renders; the simulated one has no renderer."""
     scene = SceneSettings(blocks=["red", "green"], palm_marker=False)
-    worlds = [build_world(WorldConfig(mode=mode, scene=scene)) for mode in ("kinematic", "dynamic")]
+    worlds = [build_world(handpicked(mode=mode, scene=scene)) for mode in ("kinematic", "dynamic")]
     assert worlds[1].scene_graph.RendererCount() == 0
     q = random_valid_configurations(truth, 3, seed=11)[-1]
     blocks = sample_unoccluded_placements(worlds[0], truth, np.random.default_rng(4))

@@ -136,7 +136,7 @@ def held_in_statistics(config: RunConfig, graph: PPSGraph, trajectories: int = E
             "details": {"exp2_bumps": bumps, "exp2_trajectories": trajectories, "exp2_observations": len(observations),
                         "nodes": graph.n_nodes, "mean_chain_edge_length": summary["mean_chain_edge_length"],
                         # not a statistic of the paper's: whether the agent sees its hand at home (the home pose
-                        # was chosen for today's camera), reported beside the distance
+                        # was chosen for the hand-picked camera), reported beside the distance
                         "home_palm_seen": bool(np.isfinite(graph.palm_center[graph.home]).all())}}
 
 

@@ -9,8 +9,9 @@ figure) and a RunConfig holding only the fields it changes (Drake's typed YAML f
         unknown: camera
         config: {world: {camera: {fov_y_degrees: 30.0}}}
 
-Without a grid, `default_grid()`: today's set-up, each unknown alone over physically defensible values,
-then a small joint grid.
+Without a grid, `default_grid()`: the hand-picked set-up the study started from, each unknown alone over
+physically defensible values, then a small joint grid. Its closest set-up became the defaults.
+Every set-up's changes are told from the hand-picked one's.
 
 (No `from __future__ import annotations` here: Drake's YAML reads the dataclasses' real field types.)
 """
@@ -58,6 +59,16 @@ def with_changes(config: RunConfig, changes: dict) -> RunConfig:
     return config
 
 
+# The set-up chosen by hand before the study (the profile `handpicked`): the study's starting point, so that
+# the built-in grid stays the same study whatever the defaults.
+HANDPICKED = {"world.camera.position": [0.25, 0.05, 2.05], "world.camera.fov_y_degrees": 45.0}
+
+
+def study_base() -> RunConfig:
+    """The hand-picked set-up: the defaults with the camera chosen by hand."""
+    return with_changes(RunConfig(), HANDPICKED)
+
+
 # Each unknown alone: the values a real Baxter set-up and sensor allow (see the fields' comments in config.py).
 CLOSER_CAMERA = {"world.camera.position": [0.40, 0.05, 1.55], "world.camera.look_at": [0.85, 0.05, 0.78]}
 ONE_AT_A_TIME = {
@@ -88,9 +99,10 @@ JOINT = {  # a small joint grid over the unknowns that moved the statistics most
 
 
 def default_grid(base: RunConfig | None = None) -> list[SetupSpec]:
-    """Today's set-up, each unknown alone, then every combination of the joint grid (less today's)."""
-    base = base or RunConfig()
-    specs = [SetupSpec("today's set-up", "none", base)]
+    """The hand-picked set-up, each unknown alone, then every combination of the joint grid (less the
+    hand-picked one itself)."""
+    base = base or study_base()
+    specs = [SetupSpec("hand-picked set-up", "none", base)]
     for unknown, values in ONE_AT_A_TIME.items():
         specs += [SetupSpec(name, unknown, with_changes(base, changes)) for name, changes in values]
     for combination in itertools.product(*JOINT.values()):
@@ -178,7 +190,7 @@ def run_study(specs: list[SetupSpec], out: str | Path, workers: int = 0, progres
     """Every set-up's held-in statistics and distance (each in OUT/setups/NAME/, kept for a rerun), with
     `trajectories` of Exp 2 (the paper's 102 by default)."""
     out = Path(out)
-    base = RunConfig()
+    base = study_base()
     slugs = [slug(s.name) for s in specs]
     if len(set(slugs)) != len(slugs):
         raise ConfigError("two set-ups' names give the same folder name; name them apart")
@@ -210,8 +222,8 @@ def run_study(specs: list[SetupSpec], out: str | Path, workers: int = 0, progres
 
 
 def nodes_for_paper_density(setups: list[dict], paper_edges: float = paper.EXPERIMENT_1["heuristic_edges_added"]) -> dict | None:
-    """The N at which today's set-up would have the paper's μ_e edges: edges = a N² fitted (least squares in
-    log space) over today's set-up and its node-count variants."""
+    """The N at which the hand-picked set-up would have the paper's μ_e edges: edges = a N² fitted (least squares in
+    log space) over the hand-picked set-up and its node-count variants."""
     rows = [s for s in setups if s["unknown"] in ("none", "nodes") and not s["changes"].keys() - {"babble.nodes"}]
     if len(rows) < 2:
         return None

@@ -9,8 +9,8 @@ world:
   camera:
     width: 160
     height: 120
-    fov_y_degrees: 45.0
-    position: [0.25, 0.05, 2.05]
+    fov_y_degrees: 50.0
+    position: [0.55, 0.05, 1.4]
     look_at: [0.75, 0.05, 0.8]
     z_near: 0.1
     z_far: 6.0

@@ -44,13 +44,13 @@ def markdown(study: dict) -> str:
         lines.append(f"| {s['name']} | {s['unknown']} | {s['distance']:.2f} | {seen} | "
                      + " | ".join(cell(s["statistics"][k]) for k in keys) + " |")
     lines += ["", f"Closest to the paper: **{study['closest']}**. Closest with the home hand in the agent's view (the "
-                  f"home pose was chosen for today's camera): **{study.get('closest_with_home_palm_seen')}**.", ""]
+                  f"home pose was chosen for the hand-picked camera): **{study.get('closest_with_home_palm_seen')}**.", ""]
     nodes = study.get("nodes_for_paper_density")
     if nodes:
         lines += [f"Node density: μ_e edges grow as N² on one set-up (fitted over its N set-ups: "
                   f"{', '.join(str(n) for n in nodes['from_nodes'])}); the paper's 108,718 would need N ≈ "
-                  f"{nodes['nodes']:,.0f} in today's set-up (a sensitivity figure; the defaults keep N = 3000).", ""]
-    lines += ["What each set-up changes from today's:", ""]
+                  f"{nodes['nodes']:,.0f} in the hand-picked set-up (a sensitivity figure; the defaults keep N = 3000).", ""]
+    lines += ["What each set-up changes from the hand-picked set-up:", ""]
     for s in study["setups"]:
         changes = ", ".join(f"`{k}` = {v}" for k, v in s["changes"].items()) or "nothing"
         lines.append(f"- {s['name']}: {changes}")

@@ -1,6 +1,6 @@
-# The identified profile: the paper profile in the set-up `pps-drake identify` found closest to the paper's
-# held-in figures (docs/experiments.md): the camera 1.40 m high over the table's near edge, a 50 degree view.
-# Its reach and grasp figures are predictions: nothing was fitted to them.
+# The hand-picked profile: the paper profile in the set-up chosen by hand before `pps-drake identify`
+# (the camera 2.05 m high above Baxter's head, a 45 degree view that holds the home hand). The study's
+# starting point, kept so that both set-ups can be run and compared (docs/experiments.md).
 seed: 0
 world:
   mode: kinematic
@@ -9,8 +9,8 @@ world:
   camera:
     width: 160
     height: 120
-    fov_y_degrees: 50.0
-    position: [0.55, 0.05, 1.4]
+    fov_y_degrees: 45.0
+    position: [0.25, 0.05, 2.05]
     look_at: [0.75, 0.05, 0.8]
     z_near: 0.1
     z_far: 6.0
