@@ -1,0 +1,48 @@
+"""tools/: the sweep tables of seed folders run in parts."""
+import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from pps_drake.config import BabbleSettings, RunConfig, dump_config
+
+TOOLS = Path(__file__).resolve().parents[1] / "tools"
+
+
+def seed_folder(root: Path, seed: int, l_rate: float, config: RunConfig | None = None) -> Path:
+    folder = root / f"seed-{seed}"
+    folder.mkdir()
+    (folder / "config.yaml").write_text(dump_config(dataclasses.replace(config or RunConfig(), seed=seed)))
+    (folder / "results.json").write_text(json.dumps({"exp1": {"nodes": 3000},
+                                                     "reach_reliability": {"exp7": {"l": l_rate}},
+                                                     "reach_trials": {"exp7": 40}}))
+    return folder
+
+
+def report(*args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(TOOLS / "sweep_report.py"), *map(str, args)],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_seed_folders_run_apart_make_one_sweep_table(tmp_path):
+    folders = [seed_folder(tmp_path, 0, 0.5), seed_folder(tmp_path, 1, 0.25)]
+    result = report(*folders, "--out", tmp_path / "sweep")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
+    assert summary["seeds"] == [0, 1] and summary["folders"]["1"] == str(folders[1])
+    pooled = summary["figures"]["reach.exp7.l"]["pooled"]
+    assert (pooled["successes"], pooled["trials"]) == (30, 80)
+    assert "| reach.exp7.l | 0.375 |" in (tmp_path / "sweep" / "sweep.md").read_text()
+
+
+def test_seed_folders_of_other_configs_are_refused(tmp_path):
+    other = RunConfig(babble=BabbleSettings(nodes=300))
+    folders = [seed_folder(tmp_path, 0, 0.5), seed_folder(tmp_path, 1, 0.25, other)]
+    result = report(*folders, "--out", tmp_path / "sweep")
+    assert result.returncode != 0 and "seeds [1] differ" in result.stderr
+    assert not (tmp_path / "sweep").exists()
+    unfinished = tmp_path / "seed-2"
+    unfinished.mkdir()
+    result = report(folders[0], unfinished, "--out", tmp_path / "sweep")
+    assert result.returncode != 0 and "no results.json" in result.stderr
