@@ -204,8 +204,14 @@ def _sweep(config: RunConfig, seeds: list[int], out: Path, workers: int, schedul
             for seed, future in futures.items():
                 results[seed] = future.result()
                 log.info(f"seed {seed}: done")
+    return write_summary(out, results)
+
+
+def write_summary(out: Path, results: dict[int, dict], **extra) -> dict:
+    """OUT/sweep.json (the seeds, `extra`, every figure's spread) and OUT/sweep.md, from each seed's results."""
+    seeds = list(results)
     summary = spread({seed: metrics(r) for seed, r in results.items()},
                      {seed: trial_counts(r) for seed, r in results.items()})
-    write_json(out / "sweep.json", {"seeds": seeds, "figures": summary})
+    write_json(out / "sweep.json", {"seeds": seeds, **extra, "figures": summary})
     write_atomic(out / "sweep.md", sweep_markdown(summary, seeds))
     return summary

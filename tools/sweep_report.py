@@ -14,8 +14,8 @@ import sys
 from pathlib import Path
 
 from pps_drake.config import dump_config, load_run_config_text
-from pps_drake.fileio import write_atomic, write_json
-from pps_drake.sweep import metrics, spread, sweep_markdown, trial_counts
+from pps_drake.fileio import write_atomic
+from pps_drake.sweep import write_summary
 
 
 def main() -> None:
@@ -38,12 +38,9 @@ def main() -> None:
     if differ:
         sys.exit(f"the configs of seeds {differ} differ from seed {next(iter(configs))}'s (apart from the seed)")
     seeds = sorted(results)
-    summary = spread({s: metrics(results[s]) for s in seeds}, {s: trial_counts(results[s]) for s in seeds})
     args.out.mkdir(parents=True, exist_ok=True)
     write_atomic(args.out / "config.yaml", first)
-    write_json(args.out / "sweep.json", {"seeds": seeds, "folders": {str(s): where[s] for s in seeds},
-                                         "figures": summary})
-    write_atomic(args.out / "sweep.md", sweep_markdown(summary, seeds))
+    write_summary(args.out, {s: results[s] for s in seeds}, folders={str(s): where[s] for s in seeds})
     print(f"wrote {args.out / 'sweep.md'} and {args.out / 'sweep.json'} ({len(seeds)} seeds)")
 
 
