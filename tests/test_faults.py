@@ -24,8 +24,6 @@ from pps_drake.experiments.graph_world import require_graph_world
 from pps_drake.runlock import RunLock
 
 TINY = """seed: 3
-world:  # the hand-picked set-up, on which the kill delays below were timed
-  camera: {position: [0.25, 0.05, 2.05], fov_y_degrees: 45.0}
 babble:
   nodes: 80
   checkpoint_every: 20
@@ -94,15 +92,19 @@ def tiny(tmp_path_factory):
 
 
 def test_kills_at_random_moments_resume_to_the_same_results(tiny):
-    """One uninterrupted run and, beside it, a run SIGKILLed at three seeded random moments and resumed
+    """One uninterrupted run, then a run SIGKILLed at three seeded random moments and resumed
     each time: the same results.json, byte for byte."""
     config = str(tiny / "tiny.yaml")
-    whole = subprocess.Popen(command("-q", "reproduce", "--config", config, "--workers", "1",
-                                     "--out", str(tiny / "whole")), stderr=subprocess.PIPE, text=True)
+    start = time.monotonic()
+    whole = run("-q", "reproduce", "--config", config, "--workers", "1", "--out", str(tiny / "whole"))
+    assert whole.returncode == 0, whole.stderr
+    length = time.monotonic() - start
     rng = np.random.default_rng(20261214)
     killed_out = str(tiny / "killed")
     kills = 0
-    for delay in rng.uniform([3.0, 15.0, 25.0], [12.0, 30.0, 45.0]):  # babble, reach and grasp, roughly
+    # Each kill comes a fifth to nearly half of the uninterrupted run's own time after its (re)start, so
+    # that the kills land mid-run on a fast machine and on a loaded one alike.
+    for delay in rng.uniform(0.2, 0.45, size=3) * length:
         process = subprocess.Popen(command("-q", "reproduce", "--config", config, "--workers", "1",
                                            "--out", killed_out), stderr=subprocess.DEVNULL)
         try:
@@ -113,7 +115,6 @@ def test_kills_at_random_moments_resume_to_the_same_results(tiny):
             kills += 1
     final = run("-q", "reproduce", "--config", config, "--workers", "1", "--out", killed_out)
     assert final.returncode == 0, final.stderr
-    assert whole.wait(timeout=600) == 0, whole.stderr.read()
     assert kills >= 2  # the kills did land mid-run
     assert (tiny / "killed" / "results.json").read_bytes() == (tiny / "whole" / "results.json").read_bytes()
 
