@@ -13,9 +13,21 @@ def test_iou_clusters_separate_bumps_from_no_change_without_a_fixed_threshold():
     clusters = reach.cluster_ious(values)
     assert clusters["sizes"] == [21, 285] and clusters["separated"]
     assert 0.45 < clusters["boundary"] < 0.93
-    assert reach.exploration_done(clusters, 20) and not reach.exploration_done(clusters, 22)
-    noise = reach.cluster_ious(rng.uniform(0.95, 1.0, 100))  # only noise: not two clusters
-    assert not noise["separated"]
+    assert reach.exploration_done(clusters, 20, 0.8) and not reach.exploration_done(clusters, 22, 0.8)
+    assert reach.learned_boundary(clusters, 0.8) == clusters["boundary"]
+    noise = reach.cluster_ious(rng.uniform(0.95, 1.0, 100))  # only noise: not two outcomes
+    assert not noise["separated"] and not reach.exploration_done(noise, 20, 0.8)
+    assert reach.learned_boundary(noise, 0.8) == 0.8
+
+
+def test_bumps_that_run_on_to_the_still_blocks_end_exploration():
+    # As the paper profile's seed 0 gave: pushed blocks fill the gap, so no empty gap ever opens.
+    rng = np.random.default_rng(1)
+    values = np.concatenate([rng.uniform(0.9, 1.0, 100), rng.uniform(0.0, 0.3, 20), rng.uniform(0.3, 0.9, 8)])
+    clusters = reach.cluster_ious(values)
+    assert not clusters["separated"] and clusters["sizes"][0] >= 20
+    assert reach.exploration_done(clusters, 20, 0.8)
+    assert 0.3 < reach.learned_boundary(clusters, 0.8) < 0.7
 
 
 def test_a_common_outcome_is_not_the_unusual_one():
@@ -23,9 +35,9 @@ def test_a_common_outcome_is_not_the_unusual_one():
     values = [0.93, 0.933, 0.939, 0.941, 0.944, 0.971, 0.972, 0.975, 1.0, 1.0, 1.0, 1.0]
     clusters = reach.cluster_ious(values)
     assert clusters["sizes"][0] == 5 and not clusters["separated"]  # a gap of 0.03 is no gap at this spread
-    assert not reach.exploration_done(clusters, 5)
+    assert not reach.exploration_done(clusters, 5, 0.8)
     wide = reach.cluster_ious([0.99] * 7 + [0.05, 0.1, 0.2, 0.15, 0.1])  # real bumps, but 5 of 12 is no rare event
-    assert wide["separated"] and not reach.exploration_done(wide, 5)
+    assert wide["separated"] and not reach.exploration_done(wide, 5, 0.8)
 
 
 def test_intersection_tables_and_the_chosen_property():

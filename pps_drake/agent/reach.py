@@ -18,13 +18,14 @@ FEATURES = ("f_u", "f_v", "f_d", "f_c")
 
 
 # ---- Experiment 2: the typical and the unusual outcome --------------------------------------------------
-SEPARATION = 3.0  # the gap between two real clusters: bumps (IOU <= 0.34) and still blocks (>= 0.86) here
+SEPARATION = 3.0  # "well-separated": the empty gap between the clusters, in spreads
+
+
 def cluster_ious(values) -> dict:
     """Two clusters of IOU values by 1-D k-means: the typical outcome (no change) and the unusual (bump).
 
     The boundary is the midpoint of the two centroids; `separated` says whether the clusters stand apart
-    (the empty gap between them wider than SEPARATION times either's spread), so that noise around 1 (a
-    block spun a little) is not taken for bumps.
+    as the paper's did (the empty gap between them wider than SEPARATION times either's spread).
     """
     x = np.asarray(values, float)
     if len(x) < 2 or np.ptp(x) == 0:
@@ -43,11 +44,29 @@ def cluster_ious(values) -> dict:
 UNUSUAL_SHARE = 0.25  # an outcome this common is not "unusual": with few IOUs, noise around 1 can split off
 
 
-def exploration_done(clusters: dict, min_bumps: int) -> bool:
-    """Exp 2 ends when the clusters stand apart and the unusual one (the smaller, the bumps) holds at least
-    `min_bumps` values and at most UNUSUAL_SHARE of all (paper: 21 of 306)."""
+def unusual_is_a_change(clusters: dict, apparent_change: float) -> bool:
+    """Is the unusual cluster (the lower IOUs) an apparent change on average: its centroid below the agent's
+    innate apparent-change level? Noise around 1 (a block spun a little) splits off above it.
+
+    This, and not `separated`, is what makes the clusters two outcomes: here the bumps' IOUs run on
+    continuously to the still blocks' (a block pushed a little), so that an empty gap may never open.
+    """
+    return clusters["sizes"][0] > 0 and clusters["centroids"][0] < apparent_change
+
+
+def exploration_done(clusters: dict, min_bumps: int, apparent_change: float) -> bool:
+    """Exp 2 ends when the smaller cluster holds at least `min_bumps` values (the paper's step 8), that
+    cluster is the unusual one (at most UNUSUAL_SHARE of all; paper: 21 of 306), and it is an apparent
+    change (`unusual_is_a_change`)."""
     bumps, typical = clusters["sizes"]
-    return clusters["separated"] and bumps >= min_bumps and bumps <= UNUSUAL_SHARE * (bumps + typical)
+    return (unusual_is_a_change(clusters, apparent_change) and bumps >= min_bumps
+            and bumps <= UNUSUAL_SHARE * (bumps + typical))
+
+
+def learned_boundary(clusters: dict, apparent_change: float) -> float:
+    """The IOU under which an outcome is a bump: the clusters' boundary where the unusual cluster is a change,
+    else the innate apparent-change level."""
+    return clusters["boundary"] if unusual_is_a_change(clusters, apparent_change) else apparent_change
 
 
 # ---- Experiment 4: which intersection property predicts a bump ------------------------------------------

@@ -109,7 +109,7 @@ class ReachExperiments:
         def submit(u: int) -> None:
             placement_key, plan = exp2_trajectory(graph, seed, u)
             ahead[u] = pool.submit(TrialJob(f"exp2/{u}", placement_key, tuple(s.exp2_blocks), False, FixedPlan(plan)))
-        while not reach.exploration_done(clusters, s.exp2_min_bumps) and len(records) < s.exp2_max_trajectories:
+        while not reach.exploration_done(clusters, s.exp2_min_bumps, s.apparent_change_iou) and len(records) < s.exp2_max_trajectories:
             t = len(records)
             while True:
                 u = max(ahead, default=t - 1) + 1
@@ -127,8 +127,7 @@ class ReachExperiments:
             self.progress("exp2", len(records), s.exp2_max_trajectories)
         for future in ahead.values():
             future.cancel()
-        # The learned boundary only where the clusters stand apart; else the agent's innate apparent-change level.
-        boundary = clusters["boundary"] if clusters["separated"] else s.apparent_change_iou
+        boundary = reach.learned_boundary(clusters, s.apparent_change_iou)
         scale = agent_depth_scale(self.config, graph)
         observations = exp2_observations(graph, records, boundary, scale)
         tables = reach.intersection_tables(observations)
