@@ -46,3 +46,32 @@ def test_seed_folders_of_other_configs_are_refused(tmp_path):
     unfinished.mkdir()
     result = report(folders[0], unfinished, "--out", tmp_path / "sweep")
     assert result.returncode != 0 and "no results.json" in result.stderr
+
+
+def test_the_grasp_oracle_descends_onto_a_near_block_and_tilts_toward_a_far_one(small_graph):
+    import importlib.util
+
+    import numpy as np
+
+    from pps_drake.experiments.trial_world import TrialWorld
+    from pps_drake.sim.models import block_pose_on_table
+    spec = importlib.util.spec_from_file_location("grasp_oracle", TOOLS / "grasp_oracle.py")
+    oracle = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(oracle)
+    graph, _, config = small_graph
+    truth = TrialWorld(config, graph, ["red"], reflex=True).truth
+    top, home = config.world.scene.table_top_z, graph.q[graph.home]
+
+    kind, chain = oracle.approach_chain(truth, block_pose_on_table(config.world.scene, 0.72, 0.12, 0.3), home)
+    palms = np.array([truth.palm_point(q) for q in chain])
+    assert kind == "top-down"
+    assert np.allclose(palms[:, :2], [0.72, 0.12], atol=0.005)  # straight down over the block
+    assert np.allclose(palms[::-1, 2], top + np.array(oracle.TOP_DOWN_HEIGHTS), atol=0.005)
+
+    kind, chain = oracle.approach_chain(truth, block_pose_on_table(config.world.scene, 0.95, 0.0), home)
+    palms = np.array([truth.palm_point(q) for q in chain])
+    assert kind.startswith("tilted")  # no top-down configuration reaches this far
+    steps = np.diff(palms, axis=0)
+    assert np.allclose(np.linalg.norm(steps, axis=1), 0.025, atol=0.006)
+    assert np.all(steps[:, 2] < 0) and np.all(steps[:, 0] > 0)  # in and down, toward the block
+    assert np.allclose(palms[-1], [0.95, 0.0, top + 0.6 * config.world.scene.block_size[2]], atol=0.005)

@@ -11,9 +11,11 @@ from pps_drake.sim.ground_truth import GroundTruth
 
 def palm_inverse_kinematics(truth: GroundTruth, palm_xyz: np.ndarray, q_seed: np.ndarray, gripper_down: bool = True,
                        finger_axis: np.ndarray | None = None, tolerance: float = 0.002, attempts: int = 30,
-                       seed: int = 0) -> np.ndarray | None:
-    """A collision-free q (7,) whose palm is at palm_xyz (world), the fingers pointing down if asked,
-    and the fingers' travel direction (gripper y) along `finger_axis` (world) if given.
+                       seed: int = 0, approach: np.ndarray | None = None,
+                       min_distance: float = 0.01) -> np.ndarray | None:
+    """A collision-free q (7,) whose palm is at palm_xyz (world), the fingers pointing down if asked (or
+    along `approach`, world, within 0.1 rad, if that is given), and the fingers' travel direction (gripper
+    y) along `finger_axis` (world) if given, every robot geometry `min_distance` from everything else.
 
     For setting up scenes and checks only; the agent never solves inverse kinematics.
     """
@@ -27,13 +29,16 @@ def palm_inverse_kinematics(truth: GroundTruth, palm_xyz: np.ndarray, q_seed: np
         ik = InverseKinematics(truth.plant, plant_context)
         ik.AddPositionConstraint(truth.palm_frame, np.zeros(3), truth.plant.world_frame(), target - tolerance,
                                  target + tolerance)
-        if gripper_down:
+        if approach is not None:
+            ik.AddAngleBetweenVectorsConstraint(truth.plant.world_frame(), np.asarray(approach, float),
+                                                truth.gripper_base_frame, [0, 0, 1], 0.0, 0.1)
+        elif gripper_down:
             ik.AddAngleBetweenVectorsConstraint(truth.plant.world_frame(), [0, 0, -1],
                                                 truth.gripper_base_frame, [0, 0, 1], 0.0, 0.05)
         if finger_axis is not None:
             ik.AddAngleBetweenVectorsConstraint(truth.plant.world_frame(), np.asarray(finger_axis, float),
                                                 truth.gripper_base_frame, [0, 1, 0], 0.0, 0.1)
-        ik.AddMinimumDistanceLowerBoundConstraint(0.01)
+        ik.AddMinimumDistanceLowerBoundConstraint(min_distance)
         # Restarts: the seed, then the seed perturbed, then anywhere (the solver is local).
         start = np.asarray(q_seed, float)
         if 0 < k <= attempts // 2:
