@@ -1,11 +1,17 @@
-"""tools/: the sweep tables of seed folders run in parts."""
+"""tools/: the sweep tables of seed folders run in parts; the grasp oracle's approaches."""
 import dataclasses
+import importlib.util
 import json
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pytest
+
 from pps_drake.config import BabbleSettings, RunConfig, dump_config
+from pps_drake.experiments.trial_world import TrialWorld
+from pps_drake.sim.models import block_pose_on_table
 
 TOOLS = Path(__file__).resolve().parents[1] / "tools"
 
@@ -49,12 +55,6 @@ def test_seed_folders_of_other_configs_are_refused(tmp_path):
 
 
 def test_the_grasp_oracle_descends_onto_a_near_block_and_tilts_toward_a_far_one(small_graph):
-    import importlib.util
-
-    import numpy as np
-
-    from pps_drake.experiments.trial_world import TrialWorld
-    from pps_drake.sim.models import block_pose_on_table
     spec = importlib.util.spec_from_file_location("grasp_oracle", TOOLS / "grasp_oracle.py")
     oracle = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(oracle)
@@ -75,3 +75,4 @@ def test_the_grasp_oracle_descends_onto_a_near_block_and_tilts_toward_a_far_one(
     assert np.allclose(np.linalg.norm(steps, axis=1), 0.025, atol=0.006)
     assert np.all(steps[:, 2] < 0) and np.all(steps[:, 0] > 0)  # in and down, toward the block
     assert np.allclose(palms[-1], [0.95, 0.0, top + 0.6 * config.world.scene.block_size[2]], atol=0.005)
+    assert np.linalg.norm(truth.palm_point(oracle.before(truth, chain)) - palms[-1]) == pytest.approx(0.1, abs=0.005)

@@ -70,6 +70,12 @@ def approach_chain(truth: GroundTruth, block, q_seed: np.ndarray) -> tuple[str, 
     return None
 
 
+def before(truth: GroundTruth, chain: list, distance: float = 0.1) -> np.ndarray:
+    """The configuration of the chain whose palm lies nearest `distance` (m) before the grasp's."""
+    palms = np.array([truth.palm_point(q) for q in chain])
+    return chain[int(np.argmin(np.abs(np.linalg.norm(palms - palms[-1], axis=1) - distance)))]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path)
@@ -99,8 +105,7 @@ def main() -> None:
                     info={"policy": f"grasp oracle: {kind}"}, target_color=color)
         record = world.trial(poses, lambda objects, plan=plan: plan).to_dict()
         outcome = score(record, boundary, config.grasp.reflex_drop_percent, color, graph)
-        before = chain[-1 - len(chain) // 2]
-        near = [float(np.linalg.norm(graph.q - q, axis=1).min()) for q in (chain[-1], before)]
+        near = [float(np.linalg.norm(graph.q - q, axis=1).min()) for q in (chain[-1], before(world.truth, chain))]
         counts[kind.split()[0], outcome["truth"]] += 1
         print(f"| {i} | {xy[0]:.3f}, {xy[1]:.3f} | {kind} | {outcome['agent']} | {outcome['truth']} | "
               f"{near[0]:.2f}, {near[1]:.2f} |")
