@@ -18,6 +18,7 @@ from pps_drake.config import load_run_config_text
 from pps_drake.experiments.checkpoint import read_trial_records
 from pps_drake.experiments.grasp_experiments import score
 from pps_drake.experiments.runner import FixedPlan, TrialJob, TrialRunner
+from pps_drake.experiments.sets import evaluation_placement_key
 from pps_drake.logs import quiet_drake
 
 
@@ -36,7 +37,7 @@ def main() -> None:
     runner = TrialRunner(config, graph)
 
     def job(name: str, i: int) -> TrialJob:
-        return TrialJob(f"exp8_{name}/{i}", (config.seed, 1, i), (color,), True,
+        return TrialJob(f"exp8_{name}/{i}", evaluation_placement_key(config.seed, i), (color,), True,
                         FixedPlan(replay_plan(reach[name]["trials"][i])), 100.0)
     runner(job("exp3", 0))  # builds the world
     jobs = [job(name, i) for name in args.sets.split(",") for i in range(args.trials)]

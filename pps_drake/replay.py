@@ -18,7 +18,7 @@ from pydrake.perception import BaseField, Fields, PointCloud
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.config import load_run_config
 from pps_drake.errors import PpsError
-from pps_drake.experiments.sets import REACH_SETS
+from pps_drake.experiments.sets import REACH_SETS, evaluation_placement_key
 from pps_drake.fileio import write_atomic
 
 
@@ -70,7 +70,7 @@ def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool =
     color = config.reach.target_block
     world = TrialWorld(config, graph, [color], reflex=stage == "grasp", meshcat=meshcat)
     index = int(record.get("placement_index", trial.partition("/")[2]))
-    poses = world.place_blocks(np.random.default_rng([config.seed, 1, index]))
+    poses = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, index))))
     if not np.allclose(poses[color].translation(), record["placement"][color], atol=1e-9):
         raise PpsError(f"trial {trial}'s placement does not regenerate from seed {config.seed}")
     if show_nodes:

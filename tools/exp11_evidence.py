@@ -63,9 +63,10 @@ def main() -> None:
     if args.small_moves:
         from pps_drake.experiments.pool import TrialPool
         from pps_drake.experiments.runner import Exp11Choice, RunnerFactory, TrialJob
+        from pps_drake.experiments.sets import evaluation_placement_key
         small = dataclasses.replace(config, reach=dataclasses.replace(config.reach, jacobian_estimator="small_moves"))
         offset = grasp["exp11"]["preshape_offset"]
-        jobs = [TrialJob(f"exp11/{i}", (config.seed, 1, i), ("red",), True,
+        jobs = [TrialJob(f"exp11/{i}", evaluation_placement_key(config.seed, i), ("red",), True,
                          Exp11Choice(reach["exp4"]["chosen"], offset)) for i in range(len(reach["exp7"]["trials"]))]
         from pps_drake.experiments.grasp_experiments import score
         outcomes = {}

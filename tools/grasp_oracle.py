@@ -23,6 +23,7 @@ from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.policies import Plan
 from pps_drake.config import load_run_config
 from pps_drake.experiments.grasp_experiments import score
+from pps_drake.experiments.sets import evaluation_placement_key
 from pps_drake.experiments.trial_world import TrialWorld
 from pps_drake.sim.ground_truth import GroundTruth
 from pps_drake.sim.scene_ik import palm_inverse_kinematics
@@ -93,7 +94,7 @@ def main() -> None:
     print("| placement | block x, y (m) | approach | agent | truth | nearest node to grasp, to 10 cm before (rad) |")
     print("| --- | --- | --- | --- | --- | --- |")
     for i in placements:
-        poses = world.place_blocks(np.random.default_rng([config.seed, 1, i]))
+        poses = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, i))))
         xy = poses[color].translation()[:2]
         found = approach_chain(world.truth, poses[color], graph.q[graph.home])
         if found is None:

@@ -26,7 +26,7 @@ from pps_drake.experiments.checkpoint import TrialCheckpoint
 from pps_drake.experiments.graph_world import require_graph_world
 from pps_drake.experiments.pool import TrialPool
 from pps_drake.experiments.runner import Exp11Choice, FixedPlan, RunnerFactory, TrialJob
-from pps_drake.experiments.sets import EXP8_SETS, GRASP_SETS, REACH_SETS
+from pps_drake.experiments.sets import EXP8_SETS, GRASP_SETS, REACH_SETS, evaluation_placement_key
 from pps_drake.runlock import RunLock
 
 
@@ -117,7 +117,7 @@ class GraspExperiments:
             if saved is not None and saved.get("job") == digest:
                 saved["grasp"] = self._score(saved)  # scored again from what was recorded
                 continue
-            todo.append(TrialJob(key, (self.config.seed, 1, i), (self.color,), True, policy, aperture,
+            todo.append(TrialJob(key, evaluation_placement_key(self.config.seed, i), (self.color,), True, policy, aperture,
                                  meta={"i": i, "digest": digest}))
         done_count = [len(trials) - len(todo)]
         self.progress(name, done_count[0], len(trials))

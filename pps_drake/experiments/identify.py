@@ -29,6 +29,7 @@ from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.perception import perceive_objects
 from pps_drake.config import RunConfig
 from pps_drake.experiments.reach_experiments import exp2_trajectory
+from pps_drake.experiments.sets import evaluation_placement_key
 from pps_drake.experiments.trial_world import TrialWorld
 from pps_drake.report import paper
 from pps_drake.sim.models import robot_joints
@@ -128,7 +129,7 @@ def held_in_statistics(config: RunConfig, graph: PPSGraph, trajectories: int = E
     single = TrialWorld(config, graph, [s.target_block])
     with_candidates = 0
     for i in range(placements):
-        objects = home_objects(single, graph, config, single.place_blocks(np.random.default_rng([seed, 1, i])))
+        objects = home_objects(single, graph, config, single.place_blocks(np.random.default_rng(list(evaluation_placement_key(seed, i)))))
         if objects and len(reach.candidate_final_nodes(graph, objects[0].mask, objects[0].depth_range, EXP5_PROPERTY)):
             with_candidates += 1
     stats["exp5.placements_with_candidates"] = (with_candidates, placements)

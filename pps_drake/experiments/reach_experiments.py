@@ -23,7 +23,7 @@ from pps_drake.experiments.checkpoint import TrialCheckpoint
 from pps_drake.experiments.graph_world import require_graph_world
 from pps_drake.experiments.pool import TrialPool
 from pps_drake.experiments.runner import FixedPlan, ReachChoice, RunnerFactory, TrialJob
-from pps_drake.experiments.sets import REACH_SETS
+from pps_drake.experiments.sets import REACH_SETS, evaluation_placement_key
 from pps_drake.experiments.trial_world import agent_depth_scale
 from pps_drake.runlock import RunLock
 
@@ -135,7 +135,7 @@ class ReachExperiments:
         fig5 = reach.distance_table(observations, s.distance_thresholds)
         feature = reach.choose_feature(fig5)
         # Exps 3, 5, 6, 7: the same single-block placements, every trial independent of the others.
-        jobs = [TrialJob(f"{name}/{i}", (seed, 1, i), (s.target_block,), False,
+        jobs = [TrialJob(f"{name}/{i}", evaluation_placement_key(seed, i), (s.target_block,), False,
                          ReachChoice(name, prop, feature, (seed, int(name[3:]), i)))
                 for name in REACH_SETS for i in range(s.trials) if f"{name}/{i}" not in saved]
 
