@@ -162,6 +162,24 @@ class GraspSettings:
 
 
 @dataclass
+class Exp13Settings:
+    """Experiment 13, beyond the paper: a closed-loop approach along the gripper's own axis (exp13.py)."""
+    # The palm's goals along the gripper axis, measured from the target's centre (m; positive: before it).
+    # The first is the pre-grasp, reached while watching for a change; the rest are the final motion.
+    approach_points_m: list[float] = field(default_factory=lambda: [0.08, 0.05, 0.03, 0.015, 0.0, -0.015])
+    servo_iterations: int = 8  # eq. 13 steps at most to reach the pre-grasp (then 2 at each later point)
+    servo_tolerance_px: float = 1.0  # the palm is there when its percept is this near the goal (scaled px)
+    servo_max_step: float = 0.3  # rad: the largest joint-space step of one servo iteration
+    # A start node's gripper vector shorter than this (scaled px; the hand seen end-on) gives a poor axis:
+    # it costs `short_gripper_cost` px per px short when the start is chosen.
+    gripper_vector_px: float = 10.0
+    short_gripper_cost: float = 5.0
+    attempts: int = 3  # per placement, the first included: a detected miss or bump is tried again
+    wave: int = 8  # attempts run in waves: nodes grown in a wave are there for the waves after it
+    ablation_placements: int = 10  # the first this many placements (at most all) run with each ingredient off
+
+
+@dataclass
 class AnalysisSettings:
     """The ground-truth study of the graph (analysis/study.py)."""
     perception_nodes: int = 200  # nodes whose palm percepts are re-rendered and checked against the labels
@@ -247,6 +265,7 @@ class RunConfig:
     babble: BabbleSettings = field(default_factory=BabbleSettings)
     reach: ReachSettings = field(default_factory=ReachSettings)
     grasp: GraspSettings = field(default_factory=GraspSettings)
+    exp13: Exp13Settings = field(default_factory=Exp13Settings)
     analysis: AnalysisSettings = field(default_factory=AnalysisSettings)
 
     def validate(self) -> "RunConfig":
@@ -280,6 +299,16 @@ class RunConfig:
         _check(g.preshape_offset_px >= 0.0, "grasp.preshape_offset_px must be >= 0 (0: learn it)")
         _check(0.0 < g.w2_step <= 1.0, f"grasp.w2_step must be within (0, 1] rad, not {g.w2_step}")
         _check(g.w2_max_steps >= 1 and g.exp12_max_rounds >= 1, "grasp.w2_max_steps and exp12_max_rounds must be >= 1")
+        e = self.exp13
+        _check(len(e.approach_points_m) >= 1 and all(-0.05 <= b <= 0.2 for b in e.approach_points_m),
+               f"exp13.approach_points_m must be one or more offsets within -0.05..0.2 m, not {e.approach_points_m}")
+        _check(e.servo_iterations >= 1 and e.attempts >= 1 and e.wave >= 1,
+               "exp13.servo_iterations, attempts and wave must be at least 1")
+        _check(e.gripper_vector_px >= 0 and e.short_gripper_cost >= 0,
+               "exp13.gripper_vector_px and exp13.short_gripper_cost must be >= 0")
+        _check(e.servo_tolerance_px > 0 and 0 < e.servo_max_step <= 1.0,
+               "exp13.servo_tolerance_px must be positive and exp13.servo_max_step within (0, 1] rad")
+        _check(e.ablation_placements >= 0, f"exp13.ablation_placements must be >= 0, not {e.ablation_placements}")
         a = self.analysis
         _check(a.perception_nodes >= 1 and a.probe_nodes >= 0,
                "analysis.perception_nodes must be >= 1 and analysis.probe_nodes >= 0")
@@ -346,7 +375,8 @@ def world_differences(built: RunConfig, used: RunConfig) -> list[str]:
 # The config sections each stage's results depend on: a change elsewhere (a later stage's settings) leaves an
 # earlier stage's checkpoint and results valid.
 STAGE_SECTIONS = {"babble": ("world", "perception", "babble"), "reach": ("world", "perception", "reach"),
-                  "grasp": ("world", "perception", "reach", "grasp"), "analysis": ("analysis",)}
+                  "grasp": ("world", "perception", "reach", "grasp"),
+                  "exp13": ("world", "perception", "reach", "grasp", "exp13"), "analysis": ("analysis",)}
 
 
 def stage_fingerprint(config: RunConfig, stage: str) -> str:

@@ -1,16 +1,18 @@
-"""`pps-drake reproduce`: the whole developmental sequence, Experiment 1 through 12 and the analysis.
+"""`pps-drake reproduce`: the whole developmental sequence, Experiment 1 through 12, Experiment 13 (beyond
+the paper) and the analysis.
 
 Stages, each in its own place under the output folder:
 
     babble    graph.npz (+ summary, figures)      Exp 1
     reach     reach/                               Exps 2-7
     grasp     grasp/                               Exps 8-12
+    exp13     exp13/                               Exp 13, beyond the paper
     analysis  analysis/                            the ground-truth study
 
 A stage writes `<stage>.stage.json` when it ends: the fingerprint of its inputs (its part of the config,
 the seed, the digests of the files it read) and its wall time. On a rerun a stage whose fingerprint is
 unchanged is skipped; a changed one starts over (its stale checkpoint removed). Inside a stage the
-checkpoints of babble, reach and grasp keep the work done, so an interrupt loses at most the trial in
+checkpoints of babble, reach, grasp and exp13 keep the work done, so an interrupt loses at most the trial in
 progress. `results.json` holds every figure of `report.md`; it depends only on the config and seed
 (timings and versions live in `stages.json`), so the same config gives the same file.
 """
@@ -33,7 +35,7 @@ from pps_drake.fileio import write_atomic, write_json
 from pps_drake.logs import log
 from pps_drake.runlock import RunLock
 
-STAGES = ("babble", "reach", "grasp", "analysis")
+STAGES = ("babble", "reach", "grasp", "exp13", "analysis")
 PROFILES = ("quick", "paper", "handpicked")
 
 
@@ -77,7 +79,7 @@ class Pipeline:
         self.out = Path(out)
         self.progress = progress or (lambda *a: None)
         self.paths = {"graph": self.out / "graph.npz", "reach": self.out / "reach", "grasp": self.out / "grasp",
-                      "analysis": self.out / "analysis"}
+                      "exp13": self.out / "exp13", "analysis": self.out / "analysis"}
 
     # ---- stage bookkeeping ------------------------------------------------------------------------
     def _stamp(self, stage: str) -> Path:
@@ -88,7 +90,7 @@ class Pipeline:
         if stage == "babble":
             return fingerprint
         fingerprint += f"graph {file_digest(p['graph'])}"
-        if stage == "grasp":
+        if stage in ("grasp", "exp13"):
             fingerprint += f" reach {file_digest(p['reach'] / 'reach.json')}"
         return fingerprint
 
@@ -171,6 +173,16 @@ class Pipeline:
                                    self.workers).run()
         write_grasp_outputs(results, self.paths["grasp"], self.config)
 
+    def _exp13(self) -> None:
+        from pps_drake.agent.graph import PPSGraph
+        from pps_drake.experiments.exp13 import Exp13Experiment
+        from pps_drake.report.stages import write_exp13_outputs
+        graph = PPSGraph.load(self.paths["graph"])
+        reach_results = json.loads((self.paths["reach"] / "reach.json").read_text())
+        results = Exp13Experiment(self.config, graph, reach_results, self.paths["exp13"], self.progress,
+                                  self.workers).run()
+        write_exp13_outputs(results, self.paths["exp13"], self.config)
+
     def _analysis(self) -> None:
         from pps_drake.analysis.study import analyze
         a = self.config.analysis
@@ -209,6 +221,12 @@ def collect_results(out: Path, config: RunConfig) -> dict:
         results["exp10"] = {k: grasp["exp10"][k] for k in ("criterion", "trajectories", "activations", "agrees_with_paper")}
         results["exp11"] = {"preshape_offset": grasp["exp11"]["preshape_offset"]}
         results["exp12"] = {"examples": len(grasp["exp12"]["examples"]), "rounds": grasp["exp12"]["rounds"]}
+    exp13 = _read(out / "exp13" / "exp13.json")
+    if exp13:  # wall times stay in exp13.json: they are not the seed's and config's
+        e = exp13["exp13"]
+        results["exp13"] = {k: e[k] for k in ("trials", "reach", "outcomes", "truth_outcomes", "ground_truth_grasp_rate",
+                                              "agreement_with_truth", "grasp_agreement", "attempts_per_trial",
+                                              "disagreements", "grown_nodes", "ablation")}
     analysis = _read(out / "analysis" / "analysis.json")
     if analysis:
         j = analysis["jacobian"]

@@ -23,18 +23,28 @@ from pps_drake.fileio import write_atomic
 
 
 def find_trial(run_dir: Path, trial: str) -> tuple[dict, str, dict]:
-    """The record of trial 'SET/INDEX' (e.g. exp12/7, exp8_exp7/3, exp7/0) in a reproduce folder (or a
-    grasp or reach folder), and which stage ran it."""
+    """The record of trial 'SET/INDEX' (e.g. exp12/7, exp8_exp7/3, exp7/0, exp13/4) in a reproduce folder (or
+    a grasp, reach or exp13 folder), and which stage ran it. For Exp 13 it is the placement's last attempt,
+    and the results carry all of its attempts under "attempts"."""
     name, _, index = trial.partition("/")
     if not index.isdigit():
         raise PpsError(f"a trial is SET/INDEX, e.g. exp12/7, not {trial!r}")
-    stage, file = ("reach", "reach.json") if name in REACH_SETS else ("grasp", "grasp.json")
+    stage = "reach" if name in REACH_SETS else "exp13" if name.startswith("exp13") else "grasp"
+    file = f"{stage}.json"
     for folder in (run_dir / stage, run_dir):
         if (folder / file).is_file():
             results = json.loads((folder / file).read_text())
             break
     else:
         raise PpsError(f"no {file} under {run_dir}: is it a `pps-drake reproduce` (or {stage}) output folder?")
+    if stage == "exp13":  # a placement's attempts, one after the other; the last is the record
+        sets = {"exp13": results["exp13"]["placements"]}
+        if name != "exp13":
+            raise PpsError(f"only exp13's own placements can be replayed (not the ablation's {name!r})")
+        placements = sets["exp13"]
+        if int(index) >= len(placements):
+            raise PpsError(f"exp13 has {len(placements)} placements; no placement {index}")
+        return placements[int(index)]["attempts"][-1], stage, {**results, "attempts": placements[int(index)]["attempts"]}
     if name not in results:
         raise PpsError(f"no trial set {name!r} in {file} (sets: {', '.join(k for k in results if k.startswith('exp'))})")
     records = results[name].get("records", results[name].get("trials", []))
@@ -56,7 +66,7 @@ def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool =
     from pps_drake.agent.policies import replay_plan
     from pps_drake.experiments.graph_world import require_graph_world
     from pps_drake.experiments.grasp_experiments import score
-    from pps_drake.experiments.trial_world import TrialWorld
+    from pps_drake.experiments.trial_world import TrialWorld, block_poses_of
     run_dir = Path(run_dir)
     record, stage, results = find_trial(run_dir, trial)
     config_file = next((p for p in (run_dir / stage / "config.yaml", run_dir / "config.yaml") if p.is_file()), None)
@@ -68,24 +78,31 @@ def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool =
     require_graph_world(graph, config, allow_world_mismatch, name=str(graph_file))
     meshcat = meshcat or Meshcat()
     color = config.reach.target_block
-    world = TrialWorld(config, graph, [color], reflex=stage == "grasp", meshcat=meshcat)
+    world = TrialWorld(config, graph, [color], reflex=stage in ("grasp", "exp13"), meshcat=meshcat)
     index = int(record.get("placement_index", trial.partition("/")[2]))
     poses = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, index))))
-    if not np.allclose(poses[color].translation(), record["placement"][color], atol=1e-9):
+    first = results.get("attempts", [record])[0]
+    if not np.allclose(poses[color].translation(), first["placement"][color], atol=1e-9):
         raise PpsError(f"trial {trial}'s placement does not regenerate from seed {config.seed}")
     if show_nodes:
         meshcat.SetObject("pps_graph/nodes", node_cloud(graph, world.truth), point_size=0.006,
                           rgba=Rgba(0.1, 0.4, 1.0, 0.6))
     visualizer = world.world.meshcat_visualizer
     visualizer.StartRecording()
-    plan = replay_plan(record)
-    plan.w2 = record.get("w2")
-    again = world.trial(poses, lambda objects: plan, record.get("commanded_aperture", 100.0)).to_dict()
+    for k, attempt in enumerate(results.get("attempts", [record])):  # Exp 13: from where the last left the block
+        if k > 0:
+            from pps_drake.experiments.exp13 import REST_S
+            poses = world.rest(poses, REST_S)
+        plan = replay_plan(attempt)
+        plan.w2 = attempt.get("w2")
+        again = world.trial(poses, lambda objects, plan=plan: plan, attempt.get("commanded_aperture", 100.0)).to_dict()
+        poses = block_poses_of(again["block_poses_after"])
     visualizer.StopRecording()
     visualizer.PublishRecording()
     write_atomic(Path(html), meshcat.StaticHtml())
     seen = {"trial": trial, "stage": stage, "sim_time_s": again["sim_time"], "ious": again["ious"]}
-    if stage == "grasp" and results.get("learned_boundary") is not None:
-        result = score(again, results["learned_boundary"], config.grasp.reflex_drop_percent, color, graph)
+    boundary = results["exp13"]["learned"]["boundary"] if stage == "exp13" else results.get("learned_boundary")
+    if stage in ("grasp", "exp13") and boundary is not None:
+        result = score(again, boundary, config.grasp.reflex_drop_percent, color, graph)
         seen.update(outcome=result["agent"], saved_outcome=record["grasp"]["agent"])
     return seen

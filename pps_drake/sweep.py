@@ -75,6 +75,12 @@ def metrics(results: dict) -> dict[str, float]:
         out[f"exp9.{aperture}.activation_rate"] = r["activation_rate"]
     if "exp11" in results:
         out["exp11.preshape_offset_px"] = results["exp11"]["preshape_offset"]["px"]
+    if "exp13" in results:
+        e = results["exp13"]
+        out.update({f"exp13.reach.{c}": v for c, v in e["reach"].items()})
+        out.update({f"exp13.{outcome}": v for outcome, v in e["outcomes"].items()})
+        out["exp13.ground_truth_grasp"] = e["ground_truth_grasp_rate"]
+        out["exp13.attempts_per_trial"] = e["attempts_per_trial"]
     for key, value in results.get("analysis", {}).items():
         if value is not None:
             out[f"analysis.{key}"] = value
@@ -114,6 +120,11 @@ def trial_counts(results: dict) -> dict[str, int]:
         if "trials" in g:
             out.update({f"grasp.{name}.{outcome}": g["trials"] for outcome in g["outcomes"]})
             out[f"grasp.{name}.ground_truth_grasp"] = out[f"grasp.{name}.agreement"] = g["trials"]
+    if "exp13" in results:
+        e = results["exp13"]
+        out.update({f"exp13.reach.{c}": e["trials"] for c in e["reach"]})
+        out.update({f"exp13.{outcome}": e["trials"] for outcome in e["outcomes"]})
+        out["exp13.ground_truth_grasp"] = e["trials"]
     for aperture, r in results.get("exp9", {}).get("apertures", {}).items():
         if "trials" in r:
             out[f"exp9.{aperture}.activation_rate"] = r["trials"]

@@ -56,7 +56,8 @@ def agent_offences(files: dict[str, Path]) -> dict[str, list[str]]:
 
 def test_the_agent_imports_only_itself_the_core_and_what_a_leaf_system_needs():
     files = module_files()
-    assert {"pps_drake.agent.system", "pps_drake.agent.perception", "pps_drake.agent.policies"} <= set(files)
+    assert {"pps_drake.agent.system", "pps_drake.agent.perception", "pps_drake.agent.policies",
+            "pps_drake.agent.approach"} <= set(files)
     assert agent_offences(files) == {}
 
 

@@ -22,7 +22,9 @@ class Plan:
     """A trajectory from home: the graph path, then configurations that are not graph nodes (`extra`:
     the eq. 13 final configuration q_f*, or the pre-shape q_p* and q_f* of eq. 15). With `replace_last`
     the extra configurations take the place of the path's last node. `w2`, if set, replaces the last
-    wrist angle at every waypoint (Exp. 12)."""
+    wrist angle at every waypoint (Exp. 12). From waypoint `watch_until` on (1-based, if set) the agent
+    expects its hand over the target and no longer turns back at an apparent change; with `stop_at_reflex`
+    (a drop in %) it turns back once it senses its hand closing unbidden (Exp. 13's final motion)."""
     path: list[int]
     n_f: int
     extra: list = field(default_factory=list)
@@ -31,6 +33,8 @@ class Plan:
     w2: float | None = None
     info: dict = field(default_factory=dict)
     target_color: str | None = "red"
+    watch_until: int | None = None
+    stop_at_reflex: float | None = None
 
     def waypoints(self, graph: PPSGraph) -> tuple[list[np.ndarray], list[int]]:
         """The configurations to visit after home, and the graph node of each (-1 for extra ones)."""
@@ -65,7 +69,8 @@ def replay_plan(record: dict) -> Plan:
     else:
         extra, replace_last = ([] if q_final is None else [q_final]), q_final is not None and len(path) > 1
     return Plan(path=path, n_f=int(record["n_f"]), extra=extra, replace_last=replace_last, q_f_star=q_final,
-                info=dict(record.get("info", {})))
+                info=dict(record.get("info", {})), watch_until=record.get("watch_until"),
+                stop_at_reflex=record.get("stop_at_reflex"))
 
 
 class JacobianSource:
@@ -82,12 +87,27 @@ class JacobianSource:
     def __call__(self, n: int) -> np.ndarray | None:
         if self.settings.jacobian_estimator == "paper":
             return local_jacobian(self.graph, n, self.scale)
+        jacobian = self.prober.jacobian(self.graph.q[n], self.settings.probe_delta)
+        return jacobian if np.isfinite(jacobian).all() else None
+
+    @property
+    def prober(self):
         if self._prober is None:
             if self._make_prober is None:
                 raise ValueError("the small-move estimator needs a prober (make_prober)")
             self._prober = self._make_prober()
-        jacobian = self._prober.jacobian(self.graph.q[n], self.settings.probe_delta)
-        return jacobian if np.isfinite(jacobian).all() else None
+        return self._prober
+
+    def probe(self, q: np.ndarray) -> np.ndarray | None:
+        """The small-move Jacobian at any configuration q. A joint whose moves lose sight of the palm gets
+        a zero row (the step leaves it be); None if fewer than three joints are left."""
+        jacobian = self.prober.jacobian(np.asarray(q, float), self.settings.probe_delta)
+        known = np.isfinite(jacobian).all(axis=1)
+        return np.where(known[:, None], jacobian, 0.0) if known.sum() >= 3 else None
+
+    def observe(self, q: np.ndarray) -> np.ndarray:
+        """The palm centre (scaled) the agent sees after moving to q."""
+        return self.prober.observe(np.asarray(q, float))
 
     def clip(self, q: np.ndarray) -> np.ndarray:
         """Within the joint limits the agent saw while babbling."""

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pps_drake.errors import PpsError
 
 # What the experiments add to a stored record beside the trial's own fields.
-RECORD_EXTRAS = ("outcome", "key", "placement_index", "target", "job", "grasp")
+RECORD_EXTRAS = ("outcome", "key", "placement_index", "target", "job", "grasp", "wall_time_s", "attempt", "reach")
 
 
 @dataclass(kw_only=True)
@@ -34,6 +34,8 @@ class TrialRecord:
     extra: list = field(default_factory=list)
     replace_last: bool = False
     w2: float | None = None
+    watch_until: int | None = None
+    stop_at_reflex: float | None = None
     info: dict = field(default_factory=dict)
     n_waypoints: int = 0
     executed_path: list = field(default_factory=list)
@@ -52,6 +54,7 @@ class TrialRecord:
     return_nodes: list = field(default_factory=list)
     return_hand_meets: list | None = None  # None: no object was seen, so nothing to check on the way home
     return_held_truth: list | None = None
+    block_poses_after: dict = field(default_factory=dict)  # colour -> [qw, qx, qy, qz, x, y, z] at the end
 
     def to_dict(self) -> dict:
         """The stored form: every field in order, less the optional ones that were never set."""

@@ -1,12 +1,13 @@
 """What a trial is, and the runner that runs one: the experiments' side of the pool (`pool.py`).
 
-A `TrialJob` says where the blocks stand (an rng key), which blocks, whether the reflex is on, with what
+A `TrialJob` says where the blocks stand (an rng key, or the poses a previous attempt left), which blocks, whether the reflex is on, with what
 aperture, and who chooses the trajectory: a policy spec. A spec is a small frozen dataclass that builds
-the agent's policy in the worker (`FixedPlan`, `ReachChoice`, `Exp11Choice`), so a job pickles cheaply
+the agent's policy in the worker (`FixedPlan`, `ReachChoice`, `Exp11Choice`, `Exp13Choice`), so a job pickles cheaply
 and its digest names exactly what it was asked to do.
 """
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -58,14 +59,33 @@ class Exp11Choice:
 
 
 @dataclass(frozen=True)
+class Exp13Choice:
+    """Exp 13's planner with the ingredients on, Exp 4's property, and the nodes grown so far."""
+    prop: dict
+    settings: object  # Exp13Settings
+    ingredients: object  # approach.Ingredients
+    grown: dict
+    drop_percent: float
+    target_color: str
+
+    def build(self, runner: TrialRunner) -> Callable:
+        from pps_drake.agent.approach import Exp13Planner, GrownNodes
+        return Exp13Planner(runner.jacobians(), self.prop, self.settings, self.ingredients,
+                            GrownNodes.from_dict(self.grown), self.drop_percent, self.target_color).choose
+
+
+@dataclass(frozen=True)
 class TrialJob:
     """One trial: where the blocks stand (an rng key), who chooses the trajectory, with what aperture."""
     key: str
     placement_key: tuple
     blocks: tuple
     reflex: bool
-    policy: FixedPlan | ReachChoice | Exp11Choice
+    policy: FixedPlan | ReachChoice | Exp11Choice | Exp13Choice
     aperture: float = 100.0
+    start_poses: tuple | None = None  # ((colour, [qw, qx, qy, qz, x, y, z]), ...): a retry's blocks as left
+    rest_s: float = 0.0  # with start_poses: let the blocks come to rest this long (simulated) first
+    timed: bool = False  # record the trial's wall time (not in results that must repeat exactly)
     meta: dict = field(default_factory=dict, compare=False, hash=False)
 
 
@@ -101,8 +121,18 @@ class TrialRunner:
 
     def __call__(self, job: TrialJob) -> dict:
         world = self.world(job.blocks, job.reflex)
-        poses = world.place_blocks(np.random.default_rng(list(job.placement_key)))
-        return self.trial(world, poses, job.policy.build(self), job.aperture).to_dict()
+        if job.start_poses is None:
+            poses = world.place_blocks(np.random.default_rng(list(job.placement_key)))
+        else:
+            from pps_drake.experiments.trial_world import block_poses_of
+            poses = block_poses_of(job.start_poses)
+            if job.rest_s > 0:
+                poses = world.rest(poses, job.rest_s)
+        start = time.perf_counter()
+        record = self.trial(world, poses, job.policy.build(self), job.aperture).to_dict()
+        if job.timed:
+            record["wall_time_s"] = time.perf_counter() - start
+        return record
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,8 @@ import dataclasses
 from collections.abc import Callable
 
 import numpy as np
-from pydrake.math import RollPitchYaw
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import Simulator
 
 from pps_drake.agent import reach
@@ -27,6 +28,12 @@ from pps_drake.sim.ground_truth import GroundTruth
 from pps_drake.sim.models import HAND_BODIES
 from pps_drake.sim.palmar import PAD_BODIES
 from pps_drake.sim.world import build_world, follow_path
+
+
+def block_poses_of(stored: dict) -> dict:
+    """Block poses as a record stores them (`block_poses_after`: colour -> [qw, qx, qy, qz, x, y, z])."""
+    return {color: RigidTransform(Quaternion(np.asarray(p[:4], float)), np.asarray(p[4:], float))
+            for color, p in dict(stored).items()}
 
 
 def agent_depth_scale(config: RunConfig, graph: PPSGraph) -> float:
@@ -58,6 +65,15 @@ class TrialWorld:
 
     def place_blocks(self, rng: np.random.Generator, colors: list[str] | None = None) -> dict:
         return sample_unoccluded_placements(self.world, self.truth, rng, colors)
+
+    def rest(self, poses: dict, seconds: float) -> dict:
+        """The experimenter waits `seconds` (simulated) with the arm at home for the blocks, posed as given (as a
+        trial left them, perhaps still falling), to come to rest; returns their poses then."""
+        self.world.reset(self.context, self.graph.q[self.graph.home], 100.0, poses)
+        self.context.SetTime(0.0)
+        self.simulator.Initialize()
+        self.simulator.AdvanceTo(seconds)
+        return self.world.block_poses(self.context)
 
     def _go(self, q: np.ndarray, aperture: float = 100.0, may_be_kinematic: bool = True):
         """Move to one configuration and return the percept taken there (a free move kinematically)."""
@@ -102,7 +118,10 @@ class TrialWorld:
             for k, q in enumerate(waypoints, start=1):
                 percept = self._go(q, aperture)
                 apertures.append(float(percept.q[7]))
-                if k <= skip:
+                if plan.stop_at_reflex is not None and percept.q[7] < aperture - plan.stop_at_reflex:
+                    stop = k  # the hand closed unbidden: the grasp is made, go home with it
+                    break
+                if k <= skip or (plan.watch_until is not None and k > plan.watch_until):
                     continue
                 current = [object_mask_by_hue(percept.rgb, graph.self_model, h, self.perception) for h in hues]
                 if any(iou(a, b) < self.settings.apparent_change_iou for a, b in zip(initial, current)):
@@ -167,11 +186,12 @@ class TrialWorld:
             path=path, n_f=plan.n_f,
             q_f_star=None if plan.q_f_star is None else np.asarray(plan.q_f_star).tolist(),
             extra=[np.asarray(q).tolist() for q in plan.extra], replace_last=plan.replace_last,
-            w2=plan.w2, info=plan.info,
+            w2=plan.w2, watch_until=plan.watch_until, stop_at_reflex=plan.stop_at_reflex, info=plan.info,
             n_waypoints=last, executed_path=path[: stop + 1], stop_index=stop,
             change_seen_at=triggered, occlusion_reruns=occlusions,
             object_hues=[o.hue for o in objects], ious=ious,
             object_masks=[pack_masks(o.mask[None])[0].tolist() for o in objects],
             objects=[{"mask_pixels": int(o.mask.sum()), "depth_range": o.depth_range.tolist(),
                       "center": o.center.tolist(), "axis": o.axis.tolist()} for o in objects],
-            ground_truth=truth, sim_time=self.context.get_time())
+            ground_truth=truth, sim_time=self.context.get_time(),
+            block_poses_after={c: [*X.rotation().ToQuaternion().wxyz(), *X.translation()] for c, X in after.items()})

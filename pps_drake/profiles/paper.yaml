@@ -76,6 +76,16 @@ grasp:
   w2_step: 0.2
   w2_max_steps: 8
   exp12_max_rounds: 3
+exp13:
+  approach_points_m: [0.08, 0.05, 0.03, 0.015, 0.0, -0.015]
+  servo_iterations: 8
+  servo_tolerance_px: 1.0
+  servo_max_step: 0.3
+  gripper_vector_px: 10.0
+  short_gripper_cost: 5.0
+  attempts: 3
+  wave: 8
+  ablation_placements: 10
 analysis:
   perception_nodes: 200
   probe_nodes: 150

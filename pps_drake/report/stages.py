@@ -1,4 +1,5 @@
-"""Each trial stage's own outputs: reach.md and grasp.md beside the paper's tables, their JSON and figures."""
+"""Each trial stage's own outputs: reach.md and grasp.md beside the paper's tables, exp13.md, their JSON and
+figures."""
 from __future__ import annotations
 
 import json
@@ -15,6 +16,7 @@ from pps_drake.report.tables import (
     exp4_tables,
     exp9_table,
     exp10_finding,
+    exp13_section,
     grasp_outcome_table,
     meet_rate_table,
     placements_with_candidates,
@@ -87,3 +89,23 @@ def write_grasp_outputs(results: dict, out_dir: str | Path, config: RunConfig) -
     figure_9(results["exp9"], out / "fig9.png")
     figure_11(results, out / "fig11.png")
     figure_12(results, config, out / "fig12.png")
+
+
+def exp13_markdown(results: dict) -> str:
+    """Exp 13's own page: its rates, the ablation, every attempt's outcome beside Drake's, and wall times."""
+    e = results["exp13"]
+    lines = ["# Experiment 13, beyond the paper", ""] + exp13_section(e)[2:]
+    wall = e["wall_time_per_attempt_s"]
+    if wall["median"] is not None:
+        lines += [f"Wall time per attempt: median {wall['median']:.2f} s, mean {wall['mean']:.2f} s.", ""]
+    lines += ["| placement | attempts: agent (truth) |", "| --- | --- |"]
+    lines += [f"| {p['placement_index']} | " + ", ".join(f"{a['grasp']['agent']} ({a['grasp']['truth']})"
+                                                        for a in p["attempts"]) + " |" for p in e["placements"]]
+    return "\n".join(lines) + "\n"
+
+
+def write_exp13_outputs(results: dict, out_dir: str | Path, config: RunConfig) -> None:
+    out = Path(out_dir)
+    write_json(out / "exp13.json", results)
+    write_atomic(out / "exp13.md", exp13_markdown(results))
+    write_atomic(out / "config.yaml", dump_config(config))

@@ -54,6 +54,8 @@ def report_markdown(results: dict, timings: dict, versions: dict) -> str:
         lines += [f"Agent and ground truth disagree on {len(differ)} trials"
                   + (": " + ", ".join(f"{d['trial']} (agent {d['agent']}, truth {d['truth']})" for d in differ)
                      if differ else "."), ""]
+    if "exp13" in results:
+        lines += exp13_section(results["exp13"])
     if "analysis" in results:
         a = results["analysis"]
         small = a["small_moves_rel_error_p50"]
@@ -71,6 +73,39 @@ def report_markdown(results: dict, timings: dict, versions: dict) -> str:
     lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()) + ".", "", "```yaml",
               results["config"].rstrip(), "```", ""]
     return "\n".join(lines)
+
+
+def exp13_section(e: dict) -> list[str]:
+    """Experiment 13 (beyond the paper): rates with 95 % Wilson intervals, agreement, attempts, ablation."""
+    n = e["trials"]
+
+    def rate(value: float) -> str:
+        return rate_cell(value, n)
+    lines = ["## Experiment 13, beyond the paper: the approach along the gripper axis", "",
+             "Not in the paper: the agent servos its palm (eq. 13, repeated on its own percepts) to a pre-grasp "
+             "point on its gripper axis, moves along that axis into the block (Exp 10's criterion), keeps its "
+             "path off the nodes Exp 4 says meet the block, grows nodes where it reached safely, and tries again "
+             f"after a detected miss or bump. {n} placements (those of Exps 3-12), 95 % Wilson intervals.", "",
+             "| | agent [95 % CI] | ground truth |", "| --- | --- | --- |",
+             f"| reach l (sensed at the end of the approach) | {rate(e['reach']['l'])} | |",
+             f"| reach m (sensed at all) | {rate(e['reach']['m'])} | |",
+             f"| reach r (a real contact that moved the block) | | {rate(e['reach']['r'])} |"]
+    lines += [f"| {outcome.replace('_', ' ')} | {rate(e['outcomes'][outcome])} | {_pct(e['truth_outcomes'][outcome])} |"
+              for outcome in e["outcomes"]]
+    lines += ["", f"Attempts per placement: {e['attempts_per_trial']:.2f}. The agent's five-way outcome agrees with "
+              f"Drake's on {_pct(e['agreement_with_truth'])} of attempts, its grasp-or-not verdict on "
+              f"{_pct(e['grasp_agreement'])} of placements. Grown nodes: {e['grown_nodes']}.", ""]
+    ablation = e["ablation"]
+    if ablation["placements"]:
+        lines += [f"Ablation, on the first {ablation['placements']} placements: each ingredient off in turn.", "",
+                  "| | reach l | grasps (agent) | grasps (truth) | attempts |", "| --- | --- | --- | --- | --- |"]
+        for name, row in ablation.items():
+            if name != "placements":
+                label = "all on" if name == "all_on" else f"without {name}"
+                lines.append(f"| {label} | {_pct(row['reach_l'])} | {_pct(row['grasps'])} | "
+                             f"{_pct(row['ground_truth_grasp_rate'])} | {row['attempts_per_trial']:.2f} |")
+        lines.append("")
+    return lines
 
 
 def held_in_and_predicted(results: dict) -> list[str]:

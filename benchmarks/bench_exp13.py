@@ -1,0 +1,97 @@
+"""Wall time of an Exp 13 trial against an Exp 12 trial, both in this process, one after the other.
+
+    python benchmarks/bench_exp13.py RUN_DIR [--placements 10]
+
+RUN_DIR is a finished `reproduce` folder (its exp13/ included). Exp 12's trials are replays of its final
+plans (grasp/grasp.json, reflex on). Exp 13's first attempts on the same placements are planned again, the
+servo's moves included (without grown nodes, as in the first wave); then the run's retries of each
+placement are replayed, so that a placement's time is that of all its attempts. After one trial of each
+that builds the worlds, it prints the median wall times, their ratios to Exp 12's, and how many outcomes
+match the run's.
+"""
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pps_drake.agent.approach import GrownNodes, Ingredients
+from pps_drake.agent.graph import PPSGraph
+from pps_drake.agent.policies import replay_plan
+from pps_drake.config import load_run_config_text
+from pps_drake.experiments.exp13 import REST_S
+from pps_drake.experiments.grasp_experiments import score
+from pps_drake.experiments.runner import Exp13Choice, FixedPlan, TrialJob, TrialRunner
+from pps_drake.experiments.sets import evaluation_placement_key
+from pps_drake.logs import quiet_drake
+
+
+def timed(runner: TrialRunner, job: TrialJob) -> tuple[dict, float]:
+    start = time.perf_counter()
+    record = runner(job)
+    return record, time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", type=Path)
+    parser.add_argument("--placements", type=int, default=10)
+    args = parser.parse_args()
+    quiet_drake()
+    config = load_run_config_text((args.run / "config.yaml").read_text())
+    graph = PPSGraph.load(args.run / "graph.npz")
+    grasp = json.loads((args.run / "grasp" / "grasp.json").read_text())
+    exp13 = json.loads((args.run / "exp13" / "exp13.json").read_text())["exp13"]
+    boundary = exp13["learned"]["boundary"]
+    color = config.reach.target_block
+    runner = TrialRunner(config, graph)
+
+    def verdict(record: dict) -> str:
+        return score(record, boundary, config.grasp.reflex_drop_percent, color, graph)["agent"]
+
+    def exp12_job(i: int) -> TrialJob:
+        record = grasp["exp12"]["records"][i]
+        plan = replay_plan(record)
+        plan.w2 = record.get("w2")
+        return TrialJob(f"exp12/{i}", evaluation_placement_key(config.seed, i), (color,), True, FixedPlan(plan),
+                        record["commanded_aperture"])
+
+    def exp13_job(i: int, grown: dict) -> TrialJob:
+        policy = Exp13Choice(exp13["learned"]["exp4_property"], config.exp13, Ingredients(), grown,
+                             config.grasp.reflex_drop_percent, color)
+        return TrialJob(f"exp13/{i}", evaluation_placement_key(config.seed, i), (color,), True, policy, 100.0)
+
+    placements = exp13["placements"][: args.placements]
+    no_grown = GrownNodes().to_dict()
+    runner(exp12_job(0))
+    runner(exp13_job(0, no_grown))  # the worlds, and the agent's own world for its moves
+    exp12_times, exp13_times, per_placement, same12, same13 = [], [], [], 0, 0
+    for p in placements:
+        i = p["placement_index"]
+        record, wall = timed(runner, exp12_job(i))
+        exp12_times.append(wall)
+        same12 += verdict(record) == grasp["exp12"]["records"][i]["grasp"]["agent"]
+        record, wall = timed(runner, exp13_job(i, no_grown))
+        exp13_times.append(wall)
+        # the run's first attempt was planned with the nodes grown before it: the same only in the first wave
+        same13 += verdict(record) == p["attempts"][0]["grasp"]["agent"]
+        previous, total = record, wall
+        for attempt in p["attempts"][1:]:  # the run's retries, replayed from where the last one left the block
+            poses = tuple(sorted((c, tuple(q)) for c, q in previous["block_poses_after"].items()))
+            job = TrialJob(f"exp13/{i}/retry", evaluation_placement_key(config.seed, i), (color,), True,
+                           FixedPlan(replay_plan(attempt)), 100.0, start_poses=poses, rest_s=REST_S)
+            previous, wall = timed(runner, job)
+            total += wall
+        per_placement.append(total)
+    median12, median13 = float(np.median(exp12_times)), float(np.median(exp13_times))
+    print(json.dumps({"placements": len(placements),
+                      "exp12_trial_median_s": round(median12, 3), "exp13_first_attempt_median_s": round(median13, 3),
+                      "ratio_first_attempt": round(median13 / median12, 2),
+                      "exp13_placement_median_s (all attempts)": round(float(np.median(per_placement)), 3),
+                      "ratio_placement": round(float(np.median(per_placement)) / median12, 2),
+                      "exp12_outcomes_as_in_the_run": same12, "exp13_first_outcomes_as_in_the_run": same13}, indent=2))
+
+
+if __name__ == "__main__":
+    main()

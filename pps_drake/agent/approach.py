@@ -1,0 +1,233 @@
+"""Experiment 13, beyond the paper: a grasp made reliable from the agent's own experience.
+
+Plain Python on the agent's own data: its graph, the target it sees at home, what Exps 2-12 taught it
+(Exp 4's intersection property, Exp 10's criterion that the final motion runs along the gripper vector)
+and its palm percepts after moves it makes itself. The ingredients, each of which can be switched off
+(`Ingredients`) to measure what it adds:
+
+- servo: eq. 13 taken again and again, perceiving the palm after each step, until its centre is within a
+  tolerance of the goal (`servo`), instead of one linear step;
+- axis: the approach along the gripper's own axis (Exp 10: cos(m, g) = 1), from a pre-grasp point
+  before the target's centre, in a straight final motion into it (`approach_goals`);
+- avoid: a graph path home -> start that keeps off the nodes whose stored hand percept Exp 4's property
+  says meets the target (`path_avoiding`);
+- grow: the pre-grasp configurations reached safely become new nodes for later attempts (`GrownNodes`);
+- retry: after a detected miss or bump the agent tries again from what it now sees (exp13.py).
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse.csgraph import dijkstra
+
+from pps_drake.agent import reach
+from pps_drake.agent.graph import PPSGraph
+from pps_drake.agent.jacobian import scaled_centers
+from pps_drake.agent.policies import Plan
+
+INGREDIENTS = ("servo", "axis", "avoid", "grow", "retry")
+
+
+@dataclass(frozen=True)
+class Ingredients:
+    """Which of Exp 13's ingredients are on (all, by default); the ablation switches one off at a time."""
+    servo: bool = True
+    axis: bool = True
+    avoid: bool = True
+    grow: bool = True
+    retry: bool = True
+
+    def without(self, name: str) -> Ingredients:
+        if name not in INGREDIENTS:
+            raise ValueError(f"unknown ingredient {name!r}; choose from {', '.join(INGREDIENTS)}")
+        return Ingredients(**{k: (k != name) and getattr(self, k) for k in INGREDIENTS})
+
+
+def gripper_directions(graph: PPSGraph, scale: float) -> np.ndarray:
+    """Each node's gripper vector g (hand centre through palm centre, Fig. 2(c)) in scaled (u, v, d),
+    as a unit vector; NaN where the hand was unseen."""
+    g = scaled_centers(graph.palm_center - graph.hand_center, scale)
+    norm = np.linalg.norm(g, axis=1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(norm > 1e-9, g / norm, np.nan)
+
+
+def approach_goals(target: np.ndarray, direction: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """The palm's goals c^t - b g (scaled), for each offset b before the target's centre: the final motion
+    along the gripper vector g that Exp 10 found (motion and gripper parallel), the generalisation of
+    eq. 15's pre-shape from the image to depth."""
+    return np.asarray(target, float)[None] - np.asarray(offsets, float)[:, None] * np.asarray(direction, float)[None]
+
+
+def bumping_nodes(graph: PPSGraph, target_mask: np.ndarray, target_range: np.ndarray, prop: dict) -> np.ndarray:
+    """The nodes whose stored hand percept has Exp 4's chosen intersection property (cell) with the target:
+    where the hand would meet it on the way in. The hand mask, not the palm's, as the whole hand bumps."""
+    meets = graph.intersecting_nodes(target_mask, target_range, kind="hand")
+    cells = np.array([reach.cell(m, d) for m, d in zip(meets["mask"], meets["depth"])])
+    return cells == prop["cell"]
+
+
+def path_avoiding(graph: PPSGraph, avoid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distances and predecessors from home over the graph without the `avoid` nodes (scipy's Dijkstra on
+    the edge lengths). Home itself is never avoided."""
+    keep = ~np.asarray(avoid, bool)
+    keep[graph.home] = True
+    adjacency = graph.adjacency().tocsr()
+    mask = keep.astype(float)
+    pruned = adjacency.multiply(mask[:, None]).multiply(mask[None, :]).tocsr()
+    pruned.eliminate_zeros()
+    return dijkstra(pruned, indices=graph.home, return_predecessors=True)
+
+
+def walk_back(predecessors: np.ndarray, home: int, goal: int) -> list[int]:
+    path = [int(goal)]
+    while path[-1] != home:
+        path.append(int(predecessors[path[-1]]))
+    return path[::-1]
+
+
+def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.ndarray],
+          jacobian: Callable[[np.ndarray], np.ndarray], iterations: int, tolerance: float, max_step: float,
+          lower: np.ndarray, upper: np.ndarray, reuse: np.ndarray | None = None) -> tuple[np.ndarray, float, int, np.ndarray | None]:
+    """Eq. 13 closed: q <- q + (goal - c^p(q)) J-hat(q)^+, perceiving the palm after each step, until it
+    is within `tolerance` of the goal or `iterations` steps are made. A step that would lose sight of the
+    palm is halved (at most three times). `reuse`: a Jacobian to start with instead of probing one.
+
+    Returns (q, the palm's remaining distance to the goal, the steps made, the last Jacobian)."""
+    q = np.asarray(q, float)
+    current = observe(q)
+    jac = reuse
+    for step in range(iterations):
+        if not np.isfinite(current).all():
+            return q, float("inf"), step, jac
+        error = np.asarray(goal, float) - current
+        if np.linalg.norm(error) < tolerance:
+            return q, float(np.linalg.norm(error)), step, jac
+        if jac is None or step > 0:
+            jac = jacobian(q)
+        if jac is None or not np.isfinite(jac).all():
+            return q, float(np.linalg.norm(error)), step, None
+        dq = error @ np.linalg.pinv(jac)
+        norm = np.linalg.norm(dq)
+        if norm > max_step:
+            dq *= max_step / norm
+        for _ in range(4):
+            candidate = np.clip(q + dq, lower, upper)
+            seen = observe(candidate)
+            if np.isfinite(seen).all():
+                break
+            dq = dq / 2
+        else:
+            return q, float(np.linalg.norm(error)), step, jac
+        q, current = candidate, seen
+    return q, float(np.linalg.norm(np.asarray(goal, float) - current)), iterations, jac
+
+
+@dataclass
+class GrownNodes:
+    """Configurations the agent reached safely near earlier targets (goal-directed growth): each with the
+    palm centre it saw there (scaled), its gripper direction, and the graph path that led to it."""
+    q: list = field(default_factory=list)
+    palm: list = field(default_factory=list)
+    direction: list = field(default_factory=list)
+    length: list = field(default_factory=list)  # the gripper vector's length (scaled px) it was taken from
+    path: list = field(default_factory=list)
+
+    def add(self, q, palm, direction, length, path) -> None:
+        self.q.append(np.asarray(q, float).tolist())
+        self.palm.append(np.asarray(palm, float).tolist())
+        self.direction.append(np.asarray(direction, float).tolist())
+        self.length.append(float(length))
+        self.path.append([int(n) for n in path])
+
+    def __len__(self) -> int:
+        return len(self.q)
+
+    def to_dict(self) -> dict:
+        return {"q": self.q, "palm": self.palm, "direction": self.direction, "length": self.length, "path": self.path}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> GrownNodes:
+        return cls(q=[list(v) for v in d["q"]], palm=[list(v) for v in d["palm"]],
+                   direction=[list(v) for v in d["direction"]], length=[float(v) for v in d["length"]],
+                   path=[list(v) for v in d["path"]])
+
+
+class Exp13Planner:
+    """Exp 13's policy: from the target seen at home, a graph path that keeps off it, then the palm servoed
+    to a pre-grasp point on the start node's gripper axis and along that axis into the target's centre.
+
+    `jacobians` gives the agent's palm percepts after its own moves (`observe`) and the small-move
+    Jacobian at any configuration (`probe`); `prop` is Exp 4's chosen property; `grown` the nodes grown
+    by earlier attempts."""
+
+    def __init__(self, jacobians, prop: dict, settings, ingredients: Ingredients, grown: GrownNodes,
+                 drop_percent: float, target_color: str):
+        self.jacobians, self.graph, self.prop = jacobians, jacobians.graph, prop
+        self.settings, self.ingredients, self.drop_percent = settings, ingredients, drop_percent
+        self.grown = grown if ingredients.grow else GrownNodes()
+        self.target_color = target_color
+        self.scale = jacobians.scale
+        self.palm = scaled_centers(self.graph.palm_center, self.scale)
+        self.directions = gripper_directions(self.graph, self.scale)
+        self.lengths = np.linalg.norm(scaled_centers(self.graph.palm_center - self.graph.hand_center, self.scale), axis=1)
+
+    def stay_home(self, why: str):
+        graph = self.graph
+        return Plan(path=[graph.home], n_f=graph.home, info={"policy": f"exp13: {why}: stay home"},
+                         target_color=self.target_color)
+
+    def choose(self, objects):
+        graph, s, use = self.graph, self.settings, self.ingredients
+        if not objects:
+            return self.stay_home("no target seen")
+        target = objects[0]
+        centre = scaled_centers(target.center, self.scale)
+        offsets = np.asarray(s.approach_points_m if use.axis else [0.0], float) * self.scale
+        avoid = (bumping_nodes(graph, target.mask, target.depth_range, self.prop) if use.avoid
+                 else np.zeros(graph.n_nodes, bool))
+        distance, predecessors = path_avoiding(graph, avoid)
+        # Where to start: the known configuration (node or grown node) nearest its own pre-grasp point.
+        palms = np.vstack([self.palm, np.reshape(self.grown.palm, (-1, 3))])
+        directions = np.vstack([self.directions, np.reshape(self.grown.direction, (-1, 3))])
+        usable = np.isfinite(palms).all(axis=1) & np.isfinite(directions).all(axis=1)
+        usable[: graph.n_nodes] &= np.isfinite(distance) & ~avoid
+        if not usable.any():
+            return self.stay_home("no node to start from")
+        # A short gripper vector (the hand seen end-on) gives an unreliable axis: such a start pays for it.
+        lengths = np.concatenate([self.lengths, np.reshape(self.grown.length, -1)])
+        cost = (np.linalg.norm(palms - (centre[None] - offsets[0] * directions), axis=1)
+                + s.short_gripper_cost * np.maximum(0.0, s.gripper_vector_px - lengths))
+        start = int(np.argmin(np.where(usable, cost, np.inf)))
+        if start < graph.n_nodes:
+            path, prefix = walk_back(predecessors, graph.home, start), []
+            q = graph.q[start]
+        else:
+            grown = start - graph.n_nodes
+            path, q = self.grown.path[grown], np.asarray(self.grown.q[grown], float)
+            prefix = [q]
+        direction, length = directions[start], lengths[start]
+        goals = approach_goals(centre, direction, offsets)
+        lower, upper = self.jacobians.lower, self.jacobians.upper
+        extra, residuals, steps, jac = [], [], [], None
+        for k, goal in enumerate(goals):
+            iterations = (s.servo_iterations if k == 0 else 2) if use.servo else 1
+            q, residual, made, jac = servo(q, goal, self.jacobians.observe, self.jacobians.probe, iterations,
+                                           s.servo_tolerance_px, s.servo_max_step, lower, upper,
+                                           reuse=None if k == 0 else jac)
+            extra.append(q.copy())
+            residuals.append(residual)
+            steps.append(made)
+        before_final = len(path) - 1 + len(prefix)
+        watched = before_final + 1 if use.axis else before_final
+        info = {"policy": "exp13: along the gripper axis" if use.axis else "exp13: to the target's centre",
+                "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]),
+                "avoided_nodes": int(avoid.sum()), "servo_residual_px": [float(r) for r in residuals],
+                "servo_steps": steps, "grown_nodes": len(self.grown),
+                "pre_grasp": {"q": extra[0].tolist(), "palm": goals[0].tolist(), "direction": direction.tolist(),
+                              "length": float(length), "path": [int(n) for n in path], "waypoint": before_final + 1}}
+        return Plan(path=[int(n) for n in path], n_f=int(path[-1]), extra=prefix + extra, q_f_star=extra[-1],
+                         info=info, target_color=self.target_color, watch_until=watched,
+                         stop_at_reflex=self.drop_percent)

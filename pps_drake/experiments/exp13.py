@@ -1,0 +1,193 @@
+"""Running Experiment 13 (beyond the paper) in the dynamic world, reflex on: the experimenter's side.
+
+The same single-block placements as Exps 3-12. For each, the agent plans with `approach.Exp13Planner`
+and, after an outcome it classifies as anything but a grasp, tries again from where the block now stands
+(the experimenter does not put it back), up to `exp13.attempts` times. Attempts run in waves of
+`exp13.wave`: the pre-grasp configurations reached safely in one wave are grown nodes for the waves
+after it, so the results do not depend on the number of workers. Each attempt is scored as Exps 8-12 are
+(the agent's five-way outcome and Drake's, side by side) and checkpointed in DIR/exp13.checkpoint.jsonl.
+The ablation runs the first `exp13.ablation_placements` placements again with each ingredient off.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from pps_drake.agent import grasp
+from pps_drake.agent.approach import INGREDIENTS, GrownNodes, Ingredients
+from pps_drake.agent.graph import PPSGraph
+from pps_drake.config import RunConfig, stage_fingerprint
+from pps_drake.errors import PpsError
+from pps_drake.experiments.checkpoint import TrialCheckpoint
+from pps_drake.experiments.graph_world import require_graph_world
+from pps_drake.experiments.grasp_experiments import job_digest, score
+from pps_drake.experiments.pool import TrialPool
+from pps_drake.experiments.runner import Exp13Choice, RunnerFactory, TrialJob
+from pps_drake.experiments.sets import evaluation_placement_key
+from pps_drake.runlock import RunLock
+
+APERTURE = 100.0  # the approach straddles the block: the hand fully open, as it babbled
+REST_S = 1.0  # before a retry the experimenter lets a knocked block come to rest (simulated seconds)
+
+
+def reached(record: dict, verdict: dict) -> dict:
+    """Exp 13's reach criteria (Fig. 7's, for an approach with a final motion): l the agent sensed the target
+    at the end of its approach (a change seen at home, or its hand closing) with no change seen on the way
+    in; m sensed at all; r a real contact that moved the block (Drake)."""
+    sensed = verdict["changed"] or verdict["activated"]
+    pre_grasp = record["info"].get("pre_grasp", {}).get("waypoint", record["n_waypoints"])
+    early = record["change_seen_at"] is not None and record["change_seen_at"] < pre_grasp
+    truth = record["ground_truth"][record["target"]]
+    return {"l": bool(sensed and not early), "m": bool(sensed),
+            "r": bool(truth["robot_contact"] and truth["moved"])}
+
+
+def safe_pre_grasp(record: dict, tolerance: float) -> bool:
+    """Did the agent reach its pre-grasp point seeing no change (a node it may grow)? Its own senses only."""
+    info = record["info"]
+    pre = info.get("pre_grasp")
+    if pre is None or not info.get("servo_residual_px") or info["servo_residual_px"][0] > tolerance:
+        return False
+    seen = record["change_seen_at"]
+    return record["stop_index"] >= pre["waypoint"] and (seen is None or seen > pre["waypoint"])
+
+
+def summarize(placements: list[dict]) -> dict:
+    """Per placement its attempts; the rates over placements (final outcome, reach by any attempt)."""
+    n = max(len(placements), 1)
+    finals = [p["attempts"][-1] for p in placements]
+    wall = [a["wall_time_s"] for p in placements for a in p["attempts"] if "wall_time_s" in a]
+    return {"trials": len(placements),
+            "reach": {c: sum(any(a["reach"][c] for a in p["attempts"]) for p in placements) / n for c in "lmr"},
+            "outcomes": grasp.outcome_fractions([f["grasp"]["agent"] for f in finals]),
+            "truth_outcomes": grasp.outcome_fractions([f["grasp"]["truth"] for f in finals]),
+            "ground_truth_grasp_rate": sum(f["grasp"]["truth"] == "grasp" for f in finals) / n,
+            # every attempt's verdict against Drake's, and the grasp-or-not verdict alone
+            "agreement_with_truth": (sum(a["grasp"]["agrees"] for p in placements for a in p["attempts"])
+                                     / max(sum(len(p["attempts"]) for p in placements), 1)),
+            "grasp_agreement": sum((f["grasp"]["agent"] == "grasp") == (f["grasp"]["truth"] == "grasp")
+                                   for f in finals) / n,
+            "attempts_per_trial": sum(len(p["attempts"]) for p in placements) / n,
+            "disagreements": [{"trial": a["key"], "agent": a["grasp"]["agent"], "truth": a["grasp"]["truth"]}
+                              for p in placements for a in p["attempts"] if not a["grasp"]["agrees"]],
+            "wall_time_per_attempt_s": {"median": float(np.median(wall)) if wall else None,
+                                        "mean": float(np.mean(wall)) if wall else None}}
+
+
+class Exp13Experiment:
+    """Experiment 13 and its ablation, on the reach and grasp results of the same graph, seed and world."""
+
+    def __init__(self, config: RunConfig, graph: PPSGraph, reach_results: dict, out_dir: str | Path,
+                 progress: Callable[[str, int, int], None] | None = None, workers: int = 1,
+                 make_runner: Callable | None = None, allow_world_mismatch: bool = False):
+        config.validate()
+        self.world_mismatch = require_graph_world(graph, config, allow_world_mismatch)
+        missing = [k for k in ("exp2", "exp4", "exp7") if k not in reach_results]
+        if missing:
+            raise PpsError(f"the reach results lack {', '.join(missing)}: run `pps-drake reach` to the end first")
+        self.config, self.graph, self.reach, self.out = config, graph, reach_results, Path(out_dir)
+        self.settings, self.color, self.workers = config.exp13, config.reach.target_block, workers
+        self.make_runner = make_runner or RunnerFactory.of(config, graph)
+        self.progress = progress or (lambda *a: None)
+        self.boundary = reach_results["exp2"]["learned_boundary"]
+        self.prop = reach_results["exp4"]["chosen"]
+        self.trials = len(reach_results["exp7"]["trials"])
+        digest = hashlib.sha256(json.dumps([self.boundary, self.prop]).encode()).hexdigest()[:16]
+        fingerprint = (stage_fingerprint(config, "exp13")
+                       + f"graph nodes {graph.n_nodes} q-sum {graph.q.sum():.12g} learned {digest}")
+        self.checkpoint = TrialCheckpoint(self.out / "exp13.checkpoint.jsonl", "exp13", fingerprint,
+                                          "config, seed, graph or reach results")
+        self.records = self.checkpoint.records
+        self.pool: TrialPool | None = None
+
+    def run(self) -> dict:
+        k = min(self.settings.ablation_placements, self.trials)
+        with RunLock(self.out), TrialPool(self.make_runner, self.workers) as self.pool:
+            full, grown = self._method("exp13", range(self.trials), Ingredients())
+            ablation = {}
+            for name in INGREDIENTS if k else ():
+                ablation[name], _ = self._method(f"exp13_without_{name}", range(k), Ingredients().without(name))
+        first = full[:k]
+        results = {"exp13": {**summarize(full), "placements": full, "grown_nodes": len(grown),
+                             "learned": {"boundary": self.boundary, "exp4_property": self.prop},
+                             "ablation": {"placements": k,
+                                          "all_on": self._ablation_row(first),
+                                          **{name: self._ablation_row(p) for name, p in ablation.items()}}}}
+        if self.world_mismatch:
+            results["world_mismatch_allowed"] = self.world_mismatch
+        return results
+
+    @staticmethod
+    def _ablation_row(placements: list[dict]) -> dict:
+        s = summarize(placements)
+        return {"reach_l": s["reach"]["l"], "grasps": s["outcomes"]["grasp"],
+                "ground_truth_grasp_rate": s["ground_truth_grasp_rate"], "attempts_per_trial": s["attempts_per_trial"]}
+
+    def _method(self, name: str, placements, ingredients: Ingredients) -> tuple[list[dict], GrownNodes]:
+        """Every placement's attempts, in waves; the nodes grown along the way."""
+        s = self.settings
+        attempts_allowed = s.attempts if ingredients.retry else 1
+        grown = GrownNodes()
+        attempts: dict[int, list[dict]] = {i: [] for i in placements}
+        waiting = list(placements)  # first attempts, in order
+        retries: list[tuple[int, tuple]] = []
+        done, total = 0, len(attempts)
+        wave = 0
+        while waiting or retries:
+            batch = retries + [(i, None) for i in waiting[: max(s.wave - len(retries), 0)]]
+            waiting = waiting[max(s.wave - len(retries), 0):]
+            retries = []
+            jobs = []
+            for i, poses in batch:
+                policy = Exp13Choice(self.prop, s, ingredients, grown.to_dict(), self.config.grasp.reflex_drop_percent,
+                                     self.color)
+                key = f"{name}/{i}/attempt{len(attempts[i])}"
+                jobs.append(TrialJob(key, evaluation_placement_key(self.config.seed, i), (self.color,), True, policy,
+                                     APERTURE, start_poses=poses, rest_s=REST_S if poses else 0.0, timed=True,
+                                     meta={"i": i, "digest": job_digest([policy, poses, REST_S], APERTURE)}))
+            records = self._batch(f"{name} wave {wave}", jobs)
+            for job in jobs:  # in the batch's order, so that what grows does not depend on the workers
+                i, record = job.meta["i"], records[job.key]
+                attempts[i].append(record)
+                if ingredients.grow and safe_pre_grasp(record, s.servo_tolerance_px):
+                    pre = record["info"]["pre_grasp"]
+                    grown.add(pre["q"], pre["palm"], pre["direction"], pre["length"], pre["path"])
+                if record["grasp"]["agent"] != "grasp" and len(attempts[i]) < attempts_allowed:
+                    retries.append((i, tuple(sorted((c, tuple(p)) for c, p in record["block_poses_after"].items()))))
+                else:
+                    done += 1
+            self.progress(name, done, total)
+            wave += 1
+        return [{"placement_index": i, "attempts": attempts[i]} for i in placements], grown
+
+    def _batch(self, label: str, jobs: list[TrialJob]) -> dict[str, dict]:
+        """Run (or recall from the checkpoint) the jobs; their scored records by key."""
+        todo = []
+        for job in jobs:
+            saved = self.records.get(job.key)
+            if saved is not None and saved.get("job") == job.meta["digest"]:
+                self._score(saved)
+                continue
+            todo.append(job)
+
+        def done(job: TrialJob, record: dict) -> None:
+            i = job.meta["i"]
+            if job.start_poses is None:
+                recorded = np.array(self.reach["exp7"]["trials"][i]["placement"][self.color])
+                if not np.allclose(record["placement"][self.color], recorded, atol=1e-9):
+                    raise PpsError(f"placement {i} differs from the reach results' (another seed or world config?)")
+            record.pop("object_masks", None)
+            record.update(key=job.key, placement_index=i, target=self.color, job=job.meta["digest"],
+                          attempt=int(job.key.rsplit("attempt", 1)[1]))
+            self._score(record)
+            self.checkpoint.add(job.key, record)
+        self.pool.run(todo, done)
+        return {job.key: self.records[job.key] for job in jobs}
+
+    def _score(self, record: dict) -> None:
+        record["grasp"] = score(record, self.boundary, self.config.grasp.reflex_drop_percent, self.color, self.graph)
+        record["reach"] = reached(record, record["grasp"])

@@ -1,0 +1,145 @@
+"""Experiment 13 (beyond the paper): the servo, the approach along the gripper axis, paths off the target,
+and the experiment itself on real trials: its attempts, its results and report, its determinism, replay."""
+import dataclasses
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from pps_drake.agent import approach
+from pps_drake.agent.approach import Ingredients, approach_goals, path_avoiding, servo, walk_back
+from pps_drake.agent.jacobian import central_difference_jacobian
+from pps_drake.config import Exp13Settings, ReachSettings, dump_config
+from pps_drake.experiments.exp13 import Exp13Experiment
+from pps_drake.experiments.trial_world import TrialWorld
+from pps_drake.pipeline import collect_results
+from pps_drake.replay import replay
+from pps_drake.report.stages import write_exp13_outputs
+from pps_drake.report.tables import report_markdown
+
+LOWER, UPPER = np.full(7, -3.0), np.full(7, 3.0)
+MIXING = np.random.default_rng(3).normal(size=(7, 3)) * 20
+
+
+def palm_seen(q):
+    """A smooth, nonlinear palm map, standing in for the camera (scaled px)."""
+    return np.sin(np.asarray(q, float)) @ MIXING + 80.0
+
+
+def test_the_servo_closes_the_loop_where_one_linear_step_falls_short():
+    q0 = np.full(7, 0.3)
+    goal = palm_seen(q0 + np.array([0.5, -0.4, 0.3, 0.2, -0.3, 0.4, 0.1]))
+    jacobian = lambda q: central_difference_jacobian(q, palm_seen, 0.05)  # noqa: E731
+    q, residual, steps, _ = servo(q0, goal, palm_seen, jacobian, 8, 0.5, 1.0, LOWER, UPPER)
+    _, one_step, *_ = servo(q0, goal, palm_seen, jacobian, 1, 0.5, 1.0, LOWER, UPPER)
+    assert residual < 0.5 and np.linalg.norm(palm_seen(q) - goal) == pytest.approx(residual)
+    assert 1 < steps <= 8
+    assert one_step > 2 * residual  # eq. 13 once: the linearisation's error is left
+
+
+def test_the_servo_halves_a_step_that_would_lose_sight_of_the_palm():
+    def observe(q):
+        return np.full(3, np.nan) if q[0] > 0.4 else palm_seen(q)
+    q0 = np.zeros(7)
+    goal = palm_seen(np.array([1.0, 0, 0, 0, 0, 0, 0]))  # only reachable through the unseen region
+    jacobian = lambda q: central_difference_jacobian(q, palm_seen, 0.05)  # noqa: E731
+    q, residual, *_ = servo(q0, goal, observe, jacobian, 6, 0.5, 1.0, LOWER, UPPER)
+    assert np.isfinite(observe(q)).all() and np.isfinite(residual)
+
+
+def test_the_approach_runs_along_the_gripper_vector_into_the_target():
+    goals = approach_goals(np.array([50.0, 60.0, 140.0]), np.array([0.6, 0.0, 0.8]), np.array([10.0, 5.0, 0.0, -2.0]))
+    np.testing.assert_allclose(goals[0], [44.0, 60.0, 132.0])
+    np.testing.assert_allclose(goals[2], [50.0, 60.0, 140.0])
+    steps = np.diff(goals, axis=0)
+    np.testing.assert_allclose(steps / np.linalg.norm(steps, axis=1, keepdims=True), [[0.6, 0.0, 0.8]] * 3)
+
+
+def test_a_path_keeps_off_the_nodes_it_is_told_to_avoid(small_graph):
+    graph = small_graph[0]
+    distance, predecessors = path_avoiding(graph, np.zeros(graph.n_nodes, bool))
+    goal = int(np.argmax(np.where(np.isfinite(distance), distance, -1)))
+    plain = walk_back(predecessors, graph.home, goal)
+    avoid = np.zeros(graph.n_nodes, bool)
+    avoid[plain[1:-1]] = True
+    distance, predecessors = path_avoiding(graph, avoid)
+    if np.isfinite(distance[goal]):
+        detour = walk_back(predecessors, graph.home, goal)
+        assert not avoid[detour[1:-1]].any() and detour[0] == graph.home and detour[-1] == goal
+    assert np.isinf(path_avoiding(graph, np.ones(graph.n_nodes, bool))[0][goal])  # all avoided: unreachable
+
+
+def test_each_ingredient_can_be_switched_off_alone():
+    for name in approach.INGREDIENTS:
+        off = Ingredients().without(name)
+        assert not getattr(off, name) and sum(getattr(off, k) for k in approach.INGREDIENTS) == 4
+    with pytest.raises(ValueError, match="unknown ingredient"):
+        Ingredients().without("luck")
+
+
+def exp13_inputs(small_graph, trials=2):
+    """The reach results Exp 13 reads (Exp 2's boundary, Exp 4's property, the placements), and its config."""
+    graph, _, config = small_graph
+    config = dataclasses.replace(config, reach=ReachSettings(trials=trials),
+                                 exp13=Exp13Settings(attempts=2, wave=2, ablation_placements=1))
+    world = TrialWorld(config, graph, ["red"])
+    placements = [{"placement": {"red": world.place_blocks(np.random.default_rng([config.seed, 1, i]))["red"]
+                                 .translation().tolist()}} for i in range(trials)]
+    reach = {"exp2": {"learned_boundary": 0.6}, "exp4": {"chosen": {"mask": "palm", "cell": "mask_and_depth"}},
+             "exp7": {"trials": placements}}
+    return graph, config, reach
+
+
+@pytest.fixture(scope="module")
+def exp13_run(small_graph, tmp_path_factory):
+    graph, config, reach = exp13_inputs(small_graph)
+    out = tmp_path_factory.mktemp("exp13")
+    return Exp13Experiment(config, graph, reach, out / "exp13").run(), out, config, reach
+
+
+def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph):
+    results, out, config, _ = exp13_run
+    e = results["exp13"]
+    assert e["trials"] == 2 and len(e["placements"]) == 2
+    for placement in e["placements"]:
+        attempts = placement["attempts"]
+        assert 1 <= len(attempts) <= 2
+        assert all(a["grasp"]["agent"] != "grasp" for a in attempts[:-1])  # a grasp ends the placement
+        for a in attempts:
+            assert a["grasp"]["agent"] in ("grasp", "weak_grasp", "palmar_bump", "bump", "miss")
+            assert a["commanded_aperture"] == 100.0 and a["stop_at_reflex"] == config.grasp.reflex_drop_percent
+        if len(attempts) == 2:  # the retry starts where the first attempt left the block
+            np.testing.assert_allclose(attempts[1]["placement"]["red"], attempts[0]["block_poses_after"]["red"][4:],
+                                       atol=0.1)  # once it has come to rest
+    assert set(e["ablation"]) == {"placements", "all_on", *approach.INGREDIENTS}
+    assert e["ablation"]["retry"]["attempts_per_trial"] == 1.0
+    write_exp13_outputs(results, out / "exp13", config)
+    collected = collect_results(out, config)
+    assert set(collected["exp13"]) >= {"reach", "outcomes", "agreement_with_truth", "attempts_per_trial", "trials",
+                                       "ablation"}
+    assert set(collected["exp13"]["reach"]) == {"l", "m", "r"}
+    report = report_markdown(collected, {}, {})
+    assert "Experiment 13, beyond the paper" in report and "without servo" in report
+
+
+def test_exp13_repeats_itself_exactly_with_two_workers(exp13_run, small_graph, tmp_path):
+    first = exp13_run[0]["exp13"]
+    graph, config, reach = exp13_inputs(small_graph)
+    again = Exp13Experiment(config, graph, reach, tmp_path / "exp13", workers=2).run()["exp13"]
+
+    def outcomes(e):
+        return [[(a["grasp"]["agent"], a["grasp"]["truth"], a["extra"]) for a in p["attempts"]] for p in e["placements"]]
+    assert outcomes(again) == outcomes(first)
+    assert {k: again[k] for k in ("reach", "outcomes", "ablation")} == {k: first[k] for k in ("reach", "outcomes", "ablation")}
+
+
+def test_an_exp13_placement_replays_attempt_by_attempt(exp13_run, small_graph, tmp_path):
+    results, out, config, _ = exp13_run
+    graph_path = small_graph[1]
+    shutil.copy(graph_path, out / "graph.npz")
+    (out / "exp13" / "config.yaml").write_text(dump_config(config))
+    (out / "exp13" / "exp13.json").write_text(json.dumps(results))
+    seen = replay(out, "exp13/0", tmp_path / "exp13.html")
+    assert seen["outcome"] == seen["saved_outcome"]
+    assert (tmp_path / "exp13.html").stat().st_size > 1000
