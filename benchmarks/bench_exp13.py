@@ -6,8 +6,8 @@ RUN_DIR is a finished `reproduce` folder (its exp13/ included). Exp 12's trials 
 plans (grasp/grasp.json, reflex on). Exp 13's first attempts on the same placements are planned again, the
 servo's moves included (without grown nodes, as in the first wave); then the run's retries of each
 placement are replayed, so that a placement's time is that of all its attempts. After one trial of each
-that builds the worlds, it prints the median wall times, their ratios to Exp 12's, and how many outcomes
-match the run's.
+that builds the worlds, it prints the median wall times, their ratios to Exp 12's, the median planning
+time of a first attempt, and how many outcomes match the run's.
 """
 import argparse
 import json
@@ -25,6 +25,21 @@ from pps_drake.experiments.grasp_experiments import score
 from pps_drake.experiments.runner import Exp13Choice, FixedPlan, TrialJob, TrialRunner
 from pps_drake.experiments.sets import evaluation_placement_key
 from pps_drake.logs import quiet_drake
+
+
+class TimedExp13Choice(Exp13Choice):
+    """Exp 13's planner, its planning timed (the servo's rendered moves included)."""
+    planning: list = []
+
+    def build(self, runner: TrialRunner):
+        choose = super().build(runner)
+
+        def timed_choose(objects):
+            start = time.perf_counter()
+            plan = choose(objects)
+            TimedExp13Choice.planning.append(time.perf_counter() - start)
+            return plan
+        return timed_choose
 
 
 def timed(runner: TrialRunner, job: TrialJob) -> tuple[dict, float]:
@@ -58,7 +73,7 @@ def main() -> None:
                         record["commanded_aperture"])
 
     def exp13_job(i: int, grown: dict) -> TrialJob:
-        policy = Exp13Choice(exp13["learned"]["exp4_property"], config.exp13, Ingredients(), grown,
+        policy = TimedExp13Choice(exp13["learned"]["exp4_property"], config.exp13, Ingredients(), grown,
                              config.grasp.reflex_drop_percent, color)
         return TrialJob(f"exp13/{i}", evaluation_placement_key(config.seed, i), (color,), True, policy, 100.0)
 
@@ -66,6 +81,7 @@ def main() -> None:
     no_grown = GrownNodes().to_dict()
     runner(exp12_job(0))
     runner(exp13_job(0, no_grown))  # the worlds, and the agent's own world for its moves
+    TimedExp13Choice.planning.clear()
     exp12_times, exp13_times, per_placement, same12, same13 = [], [], [], 0, 0
     for p in placements:
         i = p["placement_index"]
@@ -88,6 +104,7 @@ def main() -> None:
     print(json.dumps({"placements": len(placements),
                       "exp12_trial_median_s": round(median12, 3), "exp13_first_attempt_median_s": round(median13, 3),
                       "ratio_first_attempt": round(median13 / median12, 2),
+                      "exp13_planning_median_s": round(float(np.median(TimedExp13Choice.planning)), 3),
                       "exp13_placement_median_s (all attempts)": round(float(np.median(per_placement)), 3),
                       "ratio_placement": round(float(np.median(per_placement)) / median12, 2),
                       "exp12_outcomes_as_in_the_run": same12, "exp13_first_outcomes_as_in_the_run": same13}, indent=2))
