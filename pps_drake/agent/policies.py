@@ -22,8 +22,8 @@ class Plan:
     """A trajectory from home: the graph path, then configurations that are not graph nodes (`extra`:
     the eq. 13 final configuration q_f*, or the pre-shape q_p* and q_f* of eq. 15). With `replace_last`
     the extra configurations take the place of the path's last node. `w2`, if set, replaces the last
-    wrist angle at every waypoint (Exp. 12). From waypoint `watch_until` on (1-based, if set) the agent
-    expects its hand over the target and no longer turns back at an apparent change; with `stop_at_reflex`
+    wrist angle at every waypoint (Exp. 12). After waypoint `watch_until` (1-based, if set) the agent
+    expects its hand at the target and no longer turns back at an apparent change; with `stop_at_reflex`
     (a drop in %) it turns back once it senses its hand closing unbidden (Exp. 13's final motion)."""
     path: list[int]
     n_f: int

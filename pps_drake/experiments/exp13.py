@@ -136,7 +136,6 @@ class Exp13Experiment:
         waiting = list(placements)  # first attempts, in order
         retries: list[tuple[int, tuple]] = []
         done, total = 0, len(attempts)
-        wave = 0
         while waiting or retries:
             batch = retries + [(i, None) for i in waiting[: max(s.wave - len(retries), 0)]]
             waiting = waiting[max(s.wave - len(retries), 0):]
@@ -149,7 +148,7 @@ class Exp13Experiment:
                 jobs.append(TrialJob(key, evaluation_placement_key(self.config.seed, i), (self.color,), True, policy,
                                      APERTURE, start_poses=poses, rest_s=REST_S if poses else 0.0, timed=True,
                                      meta={"i": i, "digest": job_digest([policy, poses, REST_S], APERTURE)}))
-            records = self._batch(f"{name} wave {wave}", jobs)
+            records = self._batch(jobs)
             for job in jobs:  # in the batch's order, so that what grows does not depend on the workers
                 i, record = job.meta["i"], records[job.key]
                 attempts[i].append(record)
@@ -161,10 +160,9 @@ class Exp13Experiment:
                 else:
                     done += 1
             self.progress(name, done, total)
-            wave += 1
         return [{"placement_index": i, "attempts": attempts[i]} for i in placements], grown
 
-    def _batch(self, label: str, jobs: list[TrialJob]) -> dict[str, dict]:
+    def _batch(self, jobs: list[TrialJob]) -> dict[str, dict]:
         """Run (or recall from the checkpoint) the jobs; their scored records by key."""
         todo = []
         for job in jobs:

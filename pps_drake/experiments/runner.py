@@ -1,9 +1,10 @@
 """What a trial is, and the runner that runs one: the experiments' side of the pool (`pool.py`).
 
-A `TrialJob` says where the blocks stand (an rng key, or the poses a previous attempt left), which blocks, whether the reflex is on, with what
-aperture, and who chooses the trajectory: a policy spec. A spec is a small frozen dataclass that builds
-the agent's policy in the worker (`FixedPlan`, `ReachChoice`, `Exp11Choice`, `Exp13Choice`), so a job pickles cheaply
-and its digest names exactly what it was asked to do.
+A `TrialJob` says where the blocks stand (an rng key, or the poses a previous attempt left), which
+blocks, whether the reflex is on, with what aperture, and who chooses the trajectory: a policy spec. A
+spec is a small frozen dataclass that builds the agent's policy in the worker (`FixedPlan`, `ReachChoice`,
+`Exp11Choice`, `Exp13Choice`), so a job pickles cheaply and its digest names exactly what it was asked to
+do.
 """
 from __future__ import annotations
 

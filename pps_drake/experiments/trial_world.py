@@ -67,8 +67,8 @@ class TrialWorld:
         return sample_unoccluded_placements(self.world, self.truth, rng, colors)
 
     def rest(self, poses: dict, seconds: float) -> dict:
-        """The experimenter waits `seconds` (simulated) with the arm at home for the blocks, posed as given (as a
-        trial left them, perhaps still falling), to come to rest; returns their poses then."""
+        """The experimenter waits `seconds` (simulated), the arm at home, for the blocks posed as given (as a
+        trial left them, perhaps still falling) to come to rest; returns their poses then."""
         self.world.reset(self.context, self.graph.q[self.graph.home], 100.0, poses)
         self.context.SetTime(0.0)
         self.simulator.Initialize()
