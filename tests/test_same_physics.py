@@ -43,8 +43,14 @@ def graph_and_config(small_graph):
     return graph, config
 
 
+# Record fields added since the golden records were made (Exp 13's); the physics they record is not older.
+ADDED_SINCE = {"block_poses_after", "stop_at_reflex", "watch_until"}
+
+
 def test_every_move_simulated_gives_the_golden_records_exactly(graph_and_config):
-    assert golden_trials(*graph_and_config, "dynamic") == GOLDEN
+    now = golden_trials(*graph_and_config, "dynamic")
+    assert {key: {f: record[f] for f in GOLDEN[key] if f in record} for key, record in now.items()} == GOLDEN
+    assert all(set(record) - set(GOLDEN[key]) <= ADDED_SINCE for key, record in now.items())
 
 
 def test_free_moves_made_kinematically_keep_the_outcomes(graph_and_config):
