@@ -1,5 +1,5 @@
 # The quick profile: every experiment, small (the 3000-node graph, 6 placements, Exp 2 up to 40
-# trajectories, Exp 9 at 0 and 100 %), in minutes on a 2-core laptop. Copy and edit it, then run
+# trajectories, Exp 9 at 0 and 100 %, Exp 13's ablation on one placement), in minutes on a 2-core laptop. Copy and edit it, then run
 # `pps-drake reproduce --config FILE --out DIR`.
 seed: 0
 world:
@@ -86,7 +86,7 @@ exp13:
   short_gripper_cost: 5.0
   attempts: 3
   wave: 8
-  ablation_placements: 2
+  ablation_placements: 1
 analysis:
   perception_nodes: 30
   probe_nodes: 10
