@@ -86,6 +86,7 @@ def exp13_section(e: dict) -> list[str]:
              "point on its gripper axis, moves along that axis into the block (Exp 10's criterion), keeps its "
              "path off the nodes Exp 4 says meet the block, grows nodes where it reached safely, and tries again "
              f"after a detected miss or bump. {n} placements (those of Exps 3-12), 95 % Wilson intervals.", "",
+             "Reach counts a placement's attempts (any one); the outcomes are each placement's last attempt's.", "",
              "| | agent [95 % CI] | ground truth |", "| --- | --- | --- |",
              f"| reach l (sensed at the end of the approach) | {rate(e['reach']['l'])} | |",
              f"| reach m (sensed at all) | {rate(e['reach']['m'])} | |",
@@ -97,7 +98,8 @@ def exp13_section(e: dict) -> list[str]:
               f"{_pct(e['grasp_agreement'])} of placements. Grown nodes: {e['grown_nodes']}.", ""]
     ablation = e["ablation"]
     if ablation["placements"]:
-        lines += [f"Ablation, on the first {ablation['placements']} placements: each ingredient off in turn.", "",
+        k = ablation["placements"]
+        lines += [f"Ablation, on the first {k} placement{'s' if k != 1 else ''}: each ingredient off in turn.", "",
                   "| | reach l | grasps (agent) | grasps (truth) | attempts |", "| --- | --- | --- | --- | --- |"]
         for name, row in ablation.items():
             if name != "placements":
