@@ -140,9 +140,9 @@ class Exp13Experiment:
             batch = retries + [(i, None) for i in waiting[: max(s.wave - len(retries), 0)]]
             waiting = waiting[max(s.wave - len(retries), 0):]
             retries = []
-            jobs = []
+            jobs, grown_so_far = [], grown.to_dict()
             for i, poses in batch:
-                policy = Exp13Choice(self.prop, s, ingredients, grown.to_dict(), self.config.grasp.reflex_drop_percent,
+                policy = Exp13Choice(self.prop, s, ingredients, grown_so_far, self.config.grasp.reflex_drop_percent,
                                      self.color)
                 key = f"{name}/{i}/attempt{len(attempts[i])}"
                 jobs.append(TrialJob(key, evaluation_placement_key(self.config.seed, i), (self.color,), True, policy,
