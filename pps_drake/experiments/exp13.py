@@ -79,7 +79,8 @@ def summarize(placements: list[dict]) -> dict:
 
 
 class Exp13Experiment:
-    """Experiment 13 and its ablation, on the reach and grasp results of the same graph, seed and world."""
+    """Experiment 13 and its ablation, on the reach results (Exp 2's boundary, Exp 4's property, the placements)
+    of the same graph, seed and world."""
 
     def __init__(self, config: RunConfig, graph: PPSGraph, reach_results: dict, out_dir: str | Path,
                  progress: Callable[[str, int, int], None] | None = None, workers: int = 1,
