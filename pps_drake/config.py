@@ -174,6 +174,10 @@ class Exp13Settings:
     # it costs `short_gripper_cost` px per px short when the start is chosen.
     gripper_vector_px: float = 10.0
     short_gripper_cost: float = 5.0
+    # The wrist's roll w2 is chosen among this many values over its babbled range, by the finger line seen
+    # at each; values within `roll_tolerance` of the best |cos(finger line, o)| count as level.
+    roll_candidates: int = 36
+    roll_tolerance: float = 0.05
     attempts: int = 3  # per placement, the first included: a detected miss or bump is tried again
     wave: int = 8  # attempts run in waves: nodes grown in a wave are there for the waves after it
     ablation_placements: int = 10  # the first this many placements (at most all) run with each ingredient off
@@ -308,6 +312,8 @@ class RunConfig:
                "exp13.gripper_vector_px and exp13.short_gripper_cost must be >= 0")
         _check(e.servo_tolerance_px > 0 and 0 < e.servo_max_step <= 1.0,
                "exp13.servo_tolerance_px must be positive and exp13.servo_max_step within (0, 1] rad")
+        _check(e.roll_candidates >= 2 and 0 <= e.roll_tolerance < 1,
+               "exp13.roll_candidates must be at least 2 and exp13.roll_tolerance within [0, 1)")
         _check(e.ablation_placements >= 0, f"exp13.ablation_placements must be >= 0, not {e.ablation_placements}")
         a = self.analysis
         _check(a.perception_nodes >= 1 and a.probe_nodes >= 0,

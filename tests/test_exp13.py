@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pps_drake.agent import approach
-from pps_drake.agent.approach import Ingredients, approach_goals, path_avoiding, servo, walk_back
+from pps_drake.agent.approach import ROLL, Ingredients, approach_goals, level_roll, path_avoiding, servo, walk_back
 from pps_drake.agent.jacobian import central_difference_jacobian
 from pps_drake.config import Exp13Settings, ReachSettings, dump_config
 from pps_drake.experiments.exp13 import Exp13Experiment
@@ -48,6 +48,43 @@ def test_the_servo_halves_a_step_that_would_lose_sight_of_the_palm():
     assert np.isfinite(observe(q)).all() and np.isfinite(residual)
 
 
+def test_the_servo_leaves_a_held_joint_where_it_is():
+    q0 = np.full(7, 0.3)
+    goal = palm_seen(q0 + np.array([0.3, -0.2, 0.3, 0.2, -0.3, 0.2, 0.0]))
+    jacobian = lambda q: central_difference_jacobian(q, palm_seen, 0.05)  # noqa: E731
+    q, residual, *_ = servo(q0, goal, palm_seen, jacobian, 8, 0.5, 1.0, LOWER, UPPER, hold=(ROLL,))
+    assert q[ROLL] == q0[ROLL] and residual < 0.5  # the other six joints reach the goal alone
+
+
+def rolling_fingers(tilt):
+    """A hand whose finger line turns with w2 in the plane spanned by (1, 0, 0) and (0, 0, 1), tilted from
+    it by `tilt`; the palm unseen for w2 > 2.5."""
+    def line(q):
+        w = q[ROLL]
+        if w > 2.5:
+            return np.full(3, np.nan)
+        v = np.array([np.cos(w), np.sin(tilt) * np.sin(w), np.cos(tilt) * np.sin(w)])
+        return v / np.linalg.norm(v)
+    return line
+
+
+def test_the_roll_makes_the_finger_line_perpendicular_to_the_targets_axis():
+    candidates = np.linspace(-3.0, 3.0, 61)
+    q = np.zeros(7)
+    q[ROLL] = 1.0
+    upright = np.array([0.0, 0.0, 1.0])
+    w2, cosine = level_roll(q, upright, rolling_fingers(0.0), candidates, 0.05)
+    assert abs(np.cos(w2)) > 0.99 and cosine < 0.05  # the line along (1, 0, 0), across the target
+    # of the level values (0 and +-pi) the one nearest the hand's own roll; the unseen ones never
+    q[ROLL] = 2.9
+    w2, _ = level_roll(q, upright, rolling_fingers(0.0), candidates, 0.05)
+    assert w2 == pytest.approx(0.0, abs=0.06)
+    # a tilted plane of roll: the least |cos| is still the line's crossing of the target's normal plane
+    w2, cosine = level_roll(q, upright, rolling_fingers(0.6), candidates, 0.05)
+    assert cosine < 0.05
+    assert level_roll(q, upright, lambda q: np.full(3, np.nan), candidates, 0.05)[0] is None
+
+
 def test_the_approach_runs_along_the_gripper_vector_into_the_target():
     goals = approach_goals(np.array([50.0, 60.0, 140.0]), np.array([0.6, 0.0, 0.8]), np.array([10.0, 5.0, 0.0, -2.0]))
     np.testing.assert_allclose(goals[0], [44.0, 60.0, 132.0])
@@ -73,7 +110,7 @@ def test_a_path_keeps_off_the_nodes_it_is_told_to_avoid(small_graph):
 def test_each_ingredient_can_be_switched_off_alone():
     for name in approach.INGREDIENTS:
         off = Ingredients().without(name)
-        assert not getattr(off, name) and sum(getattr(off, k) for k in approach.INGREDIENTS) == 4
+        assert not getattr(off, name) and sum(getattr(off, k) for k in approach.INGREDIENTS) == len(approach.INGREDIENTS) - 1
     with pytest.raises(ValueError, match="unknown ingredient"):
         Ingredients().without("luck")
 

@@ -5,6 +5,7 @@ from conftest import handpicked, random_valid_configurations
 
 from pps_drake.agent.perception import (
     SelfColorModel,
+    finger_line,
     iou,
     major_axis,
     pack_masks,
@@ -14,6 +15,7 @@ from pps_drake.agent.perception import (
 )
 from pps_drake.config import PerceptionSettings, SceneSettings
 from pps_drake.experiments.placement import sample_unoccluded_placements
+from pps_drake.sim.camera import camera_intrinsics
 from pps_drake.sim.ground_truth import GroundTruth
 from pps_drake.sim.labels import visual_label, visual_labels
 from pps_drake.sim.world import build_world
@@ -66,6 +68,33 @@ def test_palm_mask_and_centre_match_the_marker(kinematic_world, truth, frames, m
     assert np.median(errors) < 2.0
 
 
+def projected(truth, point, direction, scale):
+    """A world direction at a point, as the unit (u, v, d * scale) direction the camera sees it in."""
+    ends = truth.project(np.array([point, point + 0.01 * np.asarray(direction)])) * [1.0, 1.0, scale]
+    return (ends[1] - ends[0]) / np.linalg.norm(ends[1] - ends[0])
+
+
+def angle_between_lines(a, b):
+    return np.degrees(np.arccos(np.clip(abs(np.dot(a, b)), 0.0, 1.0)))
+
+
+def test_the_finger_line_runs_between_the_fingers(kinematic_world, truth, frames, model):
+    scale = camera_intrinsics(kinematic_world.config.camera)[0] / np.median([truth.palm_uv_depth(f[0])[2] for f in frames])
+    errors, unseen = [], 0
+    for q, rgb, depth, _ in frames:
+        hand = perceive_hand(rgb, depth, model, PerceptionSettings())
+        line = finger_line(hand, depth, scale)
+        if not hand.palm_seen:
+            assert np.isnan(line).all()
+            continue
+        unseen += not np.isfinite(line).all()
+        palm = truth.palm_point(q)
+        fingers = truth.gripper_base_frame.CalcPoseInWorld(truth._context).rotation().matrix()[:, 1]
+        errors.append(angle_between_lines(line, projected(truth, palm, fingers, scale)))
+    assert unseen == 0 and len(errors) > 40
+    assert np.median(errors) < 12.0 and np.percentile(errors, 75) < 25.0
+
+
 def test_blocks_are_found_by_their_novel_colours(truth, model):
     config = handpicked(scene=SceneSettings(blocks=["red", "green", "blue"]))
     world = build_world(config)
@@ -81,6 +110,10 @@ def test_blocks_are_found_by_their_novel_colours(truth, model):
         best = max(objects, key=lambda o: iou(o.mask, truth_mask))
         assert iou(best.mask, truth_mask) > 0.8
         assert np.all(np.isfinite(best.center)) and best.depth_range[0] <= best.center[2] <= best.depth_range[1]
+        # the upright block's 3-d major axis is the vertical the camera sees there
+        scale = camera_intrinsics(config.camera)[0] / best.center[2]
+        up = projected(truth, poses[color].translation(), [0.0, 0.0, 1.0], scale)
+        assert angle_between_lines(best.major_axis_3d(scale), up) < 15.0
 
 
 def test_iou_and_major_axis():

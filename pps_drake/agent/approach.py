@@ -12,7 +12,9 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
 - avoid: a graph path home -> start that keeps off the nodes whose stored hand percept Exp 4's property
   says meets the target (`path_avoiding`);
 - grow: the pre-grasp configurations reached safely become new nodes for later attempts (`GrownNodes`);
-- retry: after a detected miss or bump the agent tries again from what it now sees (exp13.py).
+- retry: after a detected miss or bump the agent tries again from what it now sees (exp13.py);
+- roll: the wrist's roll w2 chosen so that the finger line it sees is perpendicular to the target's major
+  axis (`level_roll`), the gripper plane that section 5.4.1 calls the most reliable, and held there.
 """
 from __future__ import annotations
 
@@ -22,12 +24,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
-from pps_drake.agent import reach
+from pps_drake.agent import grasp, reach
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.jacobian import scaled_centers
 from pps_drake.agent.policies import Plan
 
-INGREDIENTS = ("servo", "axis", "avoid", "grow", "retry")
+INGREDIENTS = ("servo", "axis", "avoid", "grow", "retry", "roll")
+ROLL = grasp.W2  # q^7 rolls the hand about the forearm, barely moving it in the image (section 5.4.1)
 
 
 @dataclass(frozen=True)
@@ -38,6 +41,7 @@ class Ingredients:
     avoid: bool = True
     grow: bool = True
     retry: bool = True
+    roll: bool = True
 
     def without(self, name: str) -> Ingredients:
         if name not in INGREDIENTS:
@@ -90,10 +94,12 @@ def walk_back(predecessors: np.ndarray, home: int, goal: int) -> list[int]:
 
 def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.ndarray],
           jacobian: Callable[[np.ndarray], np.ndarray], iterations: int, tolerance: float, max_step: float,
-          lower: np.ndarray, upper: np.ndarray, reuse: np.ndarray | None = None) -> tuple[np.ndarray, float, int, np.ndarray | None]:
+          lower: np.ndarray, upper: np.ndarray, reuse: np.ndarray | None = None,
+          hold: tuple[int, ...] = ()) -> tuple[np.ndarray, float, int, np.ndarray | None]:
     """Eq. 13 closed: q <- q + (goal - c^p(q)) J-hat(q)^+, perceiving the palm after each step, until it
     is within `tolerance` of the goal or `iterations` steps are made. A step that would lose sight of the
-    palm is halved (at most three times). `reuse`: a Jacobian to start with instead of probing one.
+    palm is halved (at most three times). `reuse`: a Jacobian to start with instead of probing one;
+    `hold`: joints the steps leave where they are (their rows of J-hat taken as zero).
 
     Returns (q, the palm's remaining distance to the goal, the steps made, the last Jacobian)."""
     q = np.asarray(q, float)
@@ -109,6 +115,9 @@ def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.nd
             jac = jacobian(q)
         if jac is None or not np.isfinite(jac).all():
             return q, float(np.linalg.norm(error)), step, None
+        if hold:
+            jac = jac.copy()
+            jac[list(hold)] = 0.0
         dq = error @ np.linalg.pinv(jac)
         norm = np.linalg.norm(dq)
         if norm > max_step:
@@ -123,6 +132,24 @@ def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.nd
             return q, float(np.linalg.norm(error)), step, jac
         q, current = candidate, seen
     return q, float(np.linalg.norm(np.asarray(goal, float) - current)), iterations, jac
+
+
+def level_roll(q: np.ndarray, object_axis: np.ndarray, finger_line: Callable[[np.ndarray], np.ndarray],
+               candidates: np.ndarray, tolerance: float) -> tuple[float | None, float]:
+    """The wrist roll w2 that makes the gripper plane perpendicular to the target's major axis o (section
+    5.4.1's intuition, which the paper's agent had no percept for): among the candidate values, the one whose
+    finger line f, seen after the move, minimises |C(f, o)|. Values within `tolerance` of the least count as
+    level, and the one nearest q's own w2 is taken (the least roll). None if no finger line was seen.
+
+    Returns (w2, its |C(f, o)|)."""
+    q = np.asarray(q, float)
+    lines = np.array([finger_line(np.r_[q[:ROLL], w, q[ROLL + 1:]]) for w in candidates])
+    cosine = np.abs(lines @ np.asarray(object_axis, float))
+    if not np.isfinite(cosine).any():
+        return None, float("nan")
+    level = cosine <= np.nanmin(cosine) + tolerance  # NaN compares False: unseen values are never level
+    choice = int(np.argmin(np.where(level, np.abs(candidates - q[ROLL]), np.inf)))
+    return float(candidates[choice]), float(cosine[choice])
 
 
 @dataclass
@@ -211,12 +238,20 @@ class Exp13Planner:
         direction, length = directions[start], lengths[start]
         goals = approach_goals(centre, direction, offsets)
         lower, upper = self.jacobians.lower, self.jacobians.upper
+        w2, roll_cosine = None, None
+        if use.roll:
+            candidates = np.linspace(lower[ROLL], upper[ROLL], s.roll_candidates)
+            w2, roll_cosine = level_roll(q, target.major_axis_3d(self.scale), self.jacobians.finger_line,
+                                         candidates, s.roll_tolerance)
+            if w2 is not None:
+                q = np.r_[q[:ROLL], w2, q[ROLL + 1:]]
+        hold = (ROLL,) if w2 is not None else ()
         extra, residuals, steps, jac = [], [], [], None
         for k, goal in enumerate(goals):
             iterations = (s.servo_iterations if k == 0 else 2) if use.servo else 1
             q, residual, made, jac = servo(q, goal, self.jacobians.observe, self.jacobians.probe, iterations,
                                            s.servo_tolerance_px, s.servo_max_step, lower, upper,
-                                           reuse=None if k == 0 else jac)
+                                           reuse=None if k == 0 else jac, hold=hold)
             extra.append(q.copy())
             residuals.append(residual)
             steps.append(made)
@@ -226,8 +261,10 @@ class Exp13Planner:
                 "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]),
                 "avoided_nodes": int(avoid.sum()), "servo_residual_px": [float(r) for r in residuals],
                 "servo_steps": steps, "grown_nodes": len(self.grown),
+                "roll": None if w2 is None else {"w2": w2, "cosine": roll_cosine},
                 "pre_grasp": {"q": extra[0].tolist(), "palm": goals[0].tolist(), "direction": direction.tolist(),
                               "length": float(length), "path": [int(n) for n in path], "waypoint": before_final + 1}}
+        # w2 set at every waypoint, as Exp 12 sets it: no sudden roll near the target
         return Plan(path=[int(n) for n in path], n_f=int(path[-1]), extra=prefix + extra, q_f_star=extra[-1],
-                         info=info, target_color=self.target_color, watch_until=watched,
+                         w2=w2, info=info, target_color=self.target_color, watch_until=watched,
                          stop_at_reflex=self.drop_percent)

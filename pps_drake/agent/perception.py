@@ -10,10 +10,12 @@ From images only (never the label image, never ground truth). Paper section 4.1.
   radius proportional to the palm's apparent size.
 - Depth range D(m) = [min, max] of the depth image over a mask; centre c = (u, v, d): the mask's centre
   of mass and its mean depth (metres); the gripper vector from c^h through c^p.
+- The finger line: the direction in which the fingers open and close, from the self pixels flanking the
+  palm (Exp 13, beyond the paper; `finger_line`).
 - Objects (blocks): pixels of colours that the background never showed, which are not self; one mask per
-  colour cluster, with its depth range, centre and major axis.
+  colour cluster, with its depth range, centre, major axis and the spread of its pixels in (u, v, d).
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -186,6 +188,32 @@ def perceive_hand(rgb: np.ndarray, depth: np.ndarray, model: SelfColorModel,
                        center(hand, depth))
 
 
+def pixel_points(mask: np.ndarray, depth: np.ndarray, depth_scale: float = 1.0) -> np.ndarray:
+    """(N, 3): each mask pixel with a finite depth as (u, v, d * depth_scale)."""
+    v, u = np.nonzero(mask)
+    d = depth[v, u]
+    seen = np.isfinite(d)
+    return np.column_stack([u[seen], v[seen], d[seen] * depth_scale]).astype(float)
+
+
+def finger_line(hand: HandPercept, depth: np.ndarray, depth_scale: float, share: float = 0.25) -> np.ndarray:
+    """The line along which the fingers open and close, as a unit (u, v, d * depth_scale) vector (sign
+    arbitrary; nan if the palm is unseen). The pads flank the palm marker, so the hand's own pixels nearest
+    the palm centre in (u, v, scaled d), as many as `share` of the palm's (at least 3), spread about it
+    along that line. (Exp 13, beyond the paper: the paper's agent had no percept of the gripper plane,
+    section 5.4.1.)"""
+    if not hand.palm_seen:
+        return NAN3.copy()
+    points = pixel_points(hand.hand_mask & ~hand.palm_mask, depth, depth_scale)
+    if len(points) < 3:
+        return NAN3.copy()
+    # about the palm centre, not the pads' mean: the pads lie either side of it
+    x = points - hand.palm_center * [1.0, 1.0, depth_scale]
+    count = max(3, int(share * np.count_nonzero(hand.palm_mask)))
+    nearest = x[np.argsort(np.linalg.norm(x, axis=1))[:count]]
+    return np.linalg.eigh(nearest.T @ nearest)[1][:, -1]
+
+
 # ---- objects -----------------------------------------------------------------------------------------
 @dataclass
 class ObjectPercept:
@@ -194,10 +222,22 @@ class ObjectPercept:
     center: np.ndarray  # (u, v, d)
     axis: np.ndarray  # (du, dv) unit major axis
     hue: float  # mean OpenCV hue, to recognise the object again
+    # covariance of (u, v, d) over the mask's largest component, depth in metres
+    spread: np.ndarray = field(default_factory=lambda: np.full((3, 3), np.nan))
+
+    def major_axis_3d(self, depth_scale: float) -> np.ndarray:
+        """The major axis o in (u, v, d * depth_scale), from the pixels' spread (nan if unknown)."""
+        scale = np.diag([1.0, 1.0, depth_scale])
+        spread = scale @ self.spread @ scale
+        if not np.isfinite(spread).all():
+            return NAN3.copy()
+        return np.linalg.eigh(spread)[1][:, -1]
 
 
 def object_percept(mask: np.ndarray, depth: np.ndarray, hue: float) -> ObjectPercept:
-    return ObjectPercept(mask, depth_range(mask, depth), center(mask, depth), major_axis(mask), hue)
+    points = pixel_points(largest_component(mask), depth)  # stray pixels of the hue would swamp the spread
+    spread = np.cov(points.T) if len(points) >= 3 else np.full((3, 3), np.nan)
+    return ObjectPercept(mask, depth_range(mask, depth), center(mask, depth), major_axis(mask), hue, spread)
 
 
 def perceive_objects(rgb: np.ndarray, depth: np.ndarray, model: SelfColorModel,

@@ -109,6 +109,10 @@ class JacobianSource:
         """The palm centre (scaled) the agent sees after moving to q."""
         return self.prober.observe(np.asarray(q, float))
 
+    def finger_line(self, q: np.ndarray) -> np.ndarray:
+        """The finger line (scaled (u, v, d)) the agent sees after moving to q."""
+        return self.prober.finger_line(np.asarray(q, float))
+
     def clip(self, q: np.ndarray) -> np.ndarray:
         """Within the joint limits the agent saw while babbling."""
         return np.clip(q, self.lower, self.upper)

@@ -84,6 +84,8 @@ exp13:
   servo_max_step: 0.3
   gripper_vector_px: 10.0
   short_gripper_cost: 5.0
+  roll_candidates: 36
+  roll_tolerance: 0.05
   attempts: 3
   wave: 8
   ablation_placements: 1

@@ -3,12 +3,12 @@
 At a node, the agent moves each joint by +delta and -delta in turn and observes where its palm appears,
 with the palm marker held, as when the graph is built. The central differences of its own palm centres
 give J-hat (7x3, the paper's layout), with errors of second order in delta instead of the neighbourhood's
-first-order curvature over ~1 rad. It costs 14 moves and frames per node.
+first-order curvature over ~1 rad. It costs 14 moves and frames per node. Exp 13 also looks at its finger line there (`finger_line`).
 """
 import numpy as np
 
 from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
-from pps_drake.agent.perception import SelfColorModel, perceive_hand
+from pps_drake.agent.perception import HandPercept, SelfColorModel, finger_line, perceive_hand
 from pps_drake.config import RunConfig
 from pps_drake.sim.world import build_world
 
@@ -22,13 +22,20 @@ class SmallMoveProber:
         self.model, self.perception, self.scale = self_model, config.perception, scale
         self.frames = 0
 
-    def observe(self, q: np.ndarray) -> np.ndarray:
+    def _look(self, q: np.ndarray) -> tuple[HandPercept, np.ndarray]:
         self.world.place(self.context, q)
         rgb = self.world.port("color_image").Eval(self.context).data[:, :, :3]
-        depth = self.world.port("depth_image").Eval(self.context).data[:, :, 0]
+        depth = np.array(self.world.port("depth_image").Eval(self.context).data[:, :, 0])
         self.frames += 1
-        return scaled_centers(perceive_hand(np.array(rgb), np.array(depth), self.model, self.perception).palm_center,
-                              self.scale)
+        return perceive_hand(np.array(rgb), depth, self.model, self.perception), depth
+
+    def observe(self, q: np.ndarray) -> np.ndarray:
+        return scaled_centers(self._look(q)[0].palm_center, self.scale)
+
+    def finger_line(self, q: np.ndarray) -> np.ndarray:
+        """The finger line the agent sees at q (scaled (u, v, d), `perception.finger_line`)."""
+        hand, depth = self._look(q)
+        return finger_line(hand, depth, self.scale)
 
     def jacobian(self, q: np.ndarray, delta: float = 0.05) -> np.ndarray:
         return central_difference_jacobian(np.asarray(q, float), self.observe, delta)
