@@ -149,6 +149,12 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
         if len(attempts) == 2:  # the retry starts where the first attempt left the block
             np.testing.assert_allclose(attempts[1]["placement"]["red"], attempts[0]["block_poses_after"]["red"][4:],
                                        atol=0.1)  # once it has come to rest
+    # the roll chosen from the finger line seen, held at every waypoint of the approach
+    rolled = [a for p in e["placements"] for a in p["attempts"] if a["info"].get("roll")]
+    assert rolled
+    for a in rolled:
+        servoed = a["extra"][-len(a["info"]["servo_steps"]):]  # (a grown start, before them, keeps its own)
+        assert a["w2"] == a["info"]["roll"]["w2"] and all(q[ROLL] == a["w2"] for q in servoed)
     assert set(e["ablation"]) == {"placements", "all_on", *approach.INGREDIENTS}
     assert e["ablation"]["retry"]["attempts_per_trial"] == 1.0
     write_exp13_outputs(results, out / "exp13", config)
