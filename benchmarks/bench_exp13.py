@@ -67,9 +67,7 @@ def main() -> None:
 
     def exp12_job(i: int) -> TrialJob:
         record = grasp["exp12"]["records"][i]
-        plan = replay_plan(record)
-        plan.w2 = record.get("w2")
-        return TrialJob(f"exp12/{i}", evaluation_placement_key(config.seed, i), (color,), True, FixedPlan(plan),
+        return TrialJob(f"exp12/{i}", evaluation_placement_key(config.seed, i), (color,), True, FixedPlan(replay_plan(record)),
                         record["commanded_aperture"])
 
     def exp13_job(i: int, grown: dict) -> TrialJob:

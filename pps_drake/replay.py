@@ -94,7 +94,6 @@ def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool =
             from pps_drake.experiments.exp13 import REST_S
             poses = world.rest(poses, REST_S)
         plan = replay_plan(attempt)
-        plan.w2 = attempt.get("w2")
         again = world.trial(poses, lambda objects, plan=plan: plan, attempt.get("commanded_aperture", 100.0)).to_dict()
         poses = block_poses_of(again["block_poses_after"])
     visualizer.StopRecording()

@@ -10,6 +10,7 @@ import pytest
 from pps_drake.agent import approach
 from pps_drake.agent.approach import ROLL, Ingredients, approach_goals, level_roll, path_avoiding, servo, walk_back
 from pps_drake.agent.jacobian import central_difference_jacobian
+from pps_drake.agent.policies import replay_plan
 from pps_drake.config import Exp13Settings, ReachSettings, dump_config
 from pps_drake.experiments.exp13 import Exp13Experiment
 from pps_drake.experiments.trial_world import TrialWorld
@@ -183,6 +184,8 @@ def test_an_exp13_placement_replays_attempt_by_attempt(exp13_run, small_graph, t
     shutil.copy(graph_path, out / "graph.npz")
     (out / "exp13" / "config.yaml").write_text(dump_config(config))
     (out / "exp13" / "exp13.json").write_text(json.dumps(results))
+    for attempt in results["exp13"]["placements"][0]["attempts"]:  # the roll is replayed with the rest
+        assert replay_plan(attempt).w2 == attempt["w2"]
     seen = replay(out, "exp13/0", tmp_path / "exp13.html")
     assert seen["outcome"] == seen["saved_outcome"]
     assert (tmp_path / "exp13.html").stat().st_size > 1000

@@ -59,8 +59,8 @@ def plan_of(graph: PPSGraph, choice) -> Plan:
 
 
 def replay_plan(record: dict) -> Plan:
-    """The plan a saved trial followed, to repeat it (Exp 8 repeats the reach trials; Exp 12 repeats
-    Exp 11's with another w2). Reach results written before plans were recorded give only q_f*, which
+    """The plan a saved trial followed, to repeat it, its w2 included (Exp 8 repeats the reach trials;
+    Exp 12 repeats Exp 11's and sets another w2). Reach results written before plans were recorded give only q_f*, which
     then takes the place of n_f, as it did in the trial."""
     path = [int(n) for n in record["path"]]
     q_final = None if record.get("q_f_star") is None else np.asarray(record["q_f_star"], float)
@@ -69,7 +69,7 @@ def replay_plan(record: dict) -> Plan:
     else:
         extra, replace_last = ([] if q_final is None else [q_final]), q_final is not None and len(path) > 1
     return Plan(path=path, n_f=int(record["n_f"]), extra=extra, replace_last=replace_last, q_f_star=q_final,
-                info=dict(record.get("info", {})), watch_until=record.get("watch_until"),
+                w2=record.get("w2"), info=dict(record.get("info", {})), watch_until=record.get("watch_until"),
                 stop_at_reflex=record.get("stop_at_reflex"))
 
 
