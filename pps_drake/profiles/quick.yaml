@@ -1,5 +1,5 @@
 # The quick profile: every experiment, small (the 3000-node graph, 6 placements, Exp 2 up to 40
-# trajectories, Exp 9 at 0 and 100 %, Exp 13's ablation on one placement), in minutes on a 2-core laptop. Copy and edit it, then run
+# trajectories, Exp 9 at 0 and 100 %, Exp 13 without its ablation), in minutes on a 2-core laptop. Copy and edit it, then run
 # `pps-drake reproduce --config FILE --out DIR`.
 seed: 0
 world:
@@ -88,7 +88,7 @@ exp13:
   roll_tolerance: 0.05
   attempts: 3
   wave: 8
-  ablation_placements: 1
+  ablation_placements: 0  # the first command's 3 minutes; the paper profile runs it on 10
 analysis:
   perception_nodes: 30
   probe_nodes: 10
