@@ -3,7 +3,8 @@
 At a node, the agent moves each joint by +delta and -delta in turn and observes where its palm appears,
 with the palm marker held, as when the graph is built. The central differences of its own palm centres
 give J-hat (7x3, the paper's layout), with errors of second order in delta instead of the neighbourhood's
-first-order curvature over ~1 rad. It costs 14 moves and frames per node. Exp 13 also looks at its finger line there (`finger_line`).
+first-order curvature over ~1 rad. It costs 14 moves and frames per node. Exp 13 also looks at its
+finger line there (`finger_line`).
 """
 import numpy as np
 
