@@ -60,8 +60,8 @@ def plan_of(graph: PPSGraph, choice) -> Plan:
 
 def replay_plan(record: dict) -> Plan:
     """The plan a saved trial followed, to repeat it, its w2 included (Exp 8 repeats the reach trials;
-    Exp 12 repeats Exp 11's and sets another w2). Reach results written before plans were recorded give only q_f*, which
-    then takes the place of n_f, as it did in the trial."""
+    Exp 12 repeats Exp 11's and sets another w2). Reach results written before plans were recorded give
+    only q_f*, which then takes the place of n_f, as it did in the trial."""
     path = [int(n) for n in record["path"]]
     q_final = None if record.get("q_f_star") is None else np.asarray(record["q_f_star"], float)
     if "extra" in record:
