@@ -5,9 +5,12 @@ from conftest import handpicked, random_valid_configurations
 
 from pps_drake.agent.perception import (
     SelfColorModel,
+    apparent_change,
     finger_line,
     iou,
     major_axis,
+    object_mask_by_hue,
+    own_hand_absent,
     pack_masks,
     perceive_hand,
     perceive_objects,
@@ -114,6 +117,40 @@ def test_blocks_are_found_by_their_novel_colours(truth, model):
         scale = camera_intrinsics(config.camera)[0] / best.center[2]
         up = projected(truth, poses[color].translation(), [0.0, 0.0, 1.0], scale)
         assert angle_between_lines(best.major_axis_3d(scale), up) < 15.0
+
+
+def test_the_hand_in_front_of_a_block_is_no_change_of_it_past_the_hand(truth, model):
+    """Exp 13 judges an apparent change only where its own hand is absent: the hand passing in front of a
+    block hides part of it (the plain IOU falls), but what the hand leaves visible is unchanged."""
+    config = handpicked(scene=SceneSettings(blocks=["red"]))
+    world = build_world(config)
+    poses = sample_unoccluded_placements(world, GroundTruth(config), np.random.default_rng(5))
+    context = world.create_context(block_poses=poses)
+    block = visual_label(world, world.plant.GetBodyByName("red_block"))
+    settings = PerceptionSettings()
+
+    def look():
+        return (np.array(world.port("color_image").Eval(context).data[:, :, :3]),
+                np.array(world.port("label_image").Eval(context).data[:, :, 0]))
+    rgb, _ = look()
+    hue = perceive_objects(rgb, np.ones(rgb.shape[:2]), model, settings)[0].hue
+    initial = object_mask_by_hue(rgb, model, hue, settings)
+    plain, past_hand = [], []
+    for q in random_valid_configurations(truth, 150, seed=8):
+        world.place(context, q)
+        rgb, labels = look()
+        hidden = np.count_nonzero(initial & (labels != block)) / np.count_nonzero(initial)
+        if not 0.3 <= hidden <= 0.9:  # the hand hides part of the block here
+            continue
+        current = object_mask_by_hue(rgb, model, hue, settings)
+        plain.append(apparent_change(initial, current, 0.8))
+        past_hand.append(apparent_change(initial, current, 0.8, own_hand_absent(rgb, model), settings.min_object_pixels))
+    assert len(plain) >= 3 and all(plain)
+    assert np.mean(past_hand) < 0.2
+    # a block that did move is a change, past the hand or not
+    moved = np.roll(initial, 4, axis=1)
+    assert apparent_change(initial, moved, 0.8, np.ones_like(initial), settings.min_object_pixels)
+    assert not apparent_change(initial, moved, 0.8, np.zeros_like(initial), settings.min_object_pixels)
 
 
 def test_iou_and_major_axis():

@@ -44,7 +44,7 @@ def graph_and_config(small_graph):
 
 
 # Record fields added since the golden records were made (Exp 13's); the physics they record is not older.
-ADDED_SINCE = {"block_poses_after", "stop_at_reflex", "watch_until"}
+ADDED_SINCE = {"block_poses_after", "stop_at_reflex", "watch_until", "past_own_hand"}
 
 
 def test_every_move_simulated_gives_the_golden_records_exactly(graph_and_config):

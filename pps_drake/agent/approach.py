@@ -267,4 +267,4 @@ class Exp13Planner:
         # w2 set at every waypoint, as Exp 12 sets it: no sudden roll near the target
         return Plan(path=[int(n) for n in path], n_f=int(path[-1]), extra=prefix + extra, q_f_star=extra[-1],
                          w2=w2, info=info, target_color=self.target_color, watch_until=watched,
-                         stop_at_reflex=self.drop_percent)
+                         stop_at_reflex=self.drop_percent, past_own_hand=True)

@@ -280,6 +280,25 @@ def object_mask_by_hue(rgb: np.ndarray, model: SelfColorModel, hue: float, setti
     return model.novel_mask(rgb, settings.object_min_saturation, settings.object_min_value) & close
 
 
+def own_hand_absent(rgb: np.ndarray, model: SelfColorModel) -> np.ndarray:
+    """The pixels the agent's own body does not cover in this image, its self pixels grown by one pixel
+    (their blurred rims are of neither colour)."""
+    hand = cv2.dilate(model.self_mask(rgb).astype(np.uint8), np.ones((3, 3), np.uint8))
+    return hand == 0
+
+
+def apparent_change(initial: np.ndarray, current: np.ndarray, threshold: float, visible: np.ndarray | None = None,
+                    min_pixels: int = 0) -> bool:
+    """Is an object's mask now unlike its initial one (IOU, eq. 10, under `threshold`)? With `visible`, only
+    those pixels count (where the agent's own hand is absent), and fewer than `min_pixels` of the initial
+    mask left visible is no evidence of a change."""
+    if visible is None:
+        return iou(initial, current) < threshold
+    if np.count_nonzero(initial & visible) < min_pixels:
+        return False
+    return iou(initial & visible, current & visible) < threshold
+
+
 # ---- packed storage ----------------------------------------------------------------------------------
 def pack_masks(masks: np.ndarray) -> np.ndarray:
     """(N, H, W) bool -> (N, ceil(H*W/8)) uint8: 2400 bytes a 160x120 mask."""

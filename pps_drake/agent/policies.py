@@ -24,7 +24,9 @@ class Plan:
     the extra configurations take the place of the path's last node. `w2`, if set, replaces the last
     wrist angle at every waypoint (Exp. 12). After waypoint `watch_until` (1-based, if set) the agent
     expects its hand at the target and no longer turns back at an apparent change; with `stop_at_reflex`
-    (a drop in %) it turns back once it senses its hand closing unbidden (Exp. 13's final motion)."""
+    (a drop in %) it turns back once it senses its hand closing unbidden (Exp. 13's final motion). With
+    `past_own_hand` an apparent change is judged only on the pixels its own hand does not cover then
+    (Exp. 13: its hand in front of the target is no change of the target)."""
     path: list[int]
     n_f: int
     extra: list = field(default_factory=list)
@@ -35,6 +37,7 @@ class Plan:
     target_color: str | None = "red"
     watch_until: int | None = None
     stop_at_reflex: float | None = None
+    past_own_hand: bool = False
 
     def waypoints(self, graph: PPSGraph) -> tuple[list[np.ndarray], list[int]]:
         """The configurations to visit after home, and the graph node of each (-1 for extra ones)."""
@@ -70,7 +73,7 @@ def replay_plan(record: dict) -> Plan:
         extra, replace_last = ([] if q_final is None else [q_final]), q_final is not None and len(path) > 1
     return Plan(path=path, n_f=int(record["n_f"]), extra=extra, replace_last=replace_last, q_f_star=q_final,
                 w2=record.get("w2"), info=dict(record.get("info", {})), watch_until=record.get("watch_until"),
-                stop_at_reflex=record.get("stop_at_reflex"))
+                stop_at_reflex=record.get("stop_at_reflex"), past_own_hand=bool(record.get("past_own_hand", False)))
 
 
 class JacobianSource:

@@ -36,6 +36,7 @@ class TrialRecord:
     w2: float | None = None
     watch_until: int | None = None
     stop_at_reflex: float | None = None
+    past_own_hand: bool = False
     info: dict = field(default_factory=dict)
     n_waypoints: int = 0
     executed_path: list = field(default_factory=list)

@@ -16,7 +16,15 @@ from pydrake.systems.analysis import Simulator
 from pps_drake.agent import reach
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.grasp import return_intersections
-from pps_drake.agent.perception import depth_range, iou, object_mask_by_hue, pack_masks, perceive_objects
+from pps_drake.agent.perception import (
+    apparent_change,
+    depth_range,
+    iou,
+    object_mask_by_hue,
+    own_hand_absent,
+    pack_masks,
+    perceive_objects,
+)
 from pps_drake.agent.policies import plan_of
 from pps_drake.config import RunConfig
 from pps_drake.errors import PpsError
@@ -94,7 +102,8 @@ class TrialWorld:
         go, and return home the way it came.
 
         At each waypoint the agent compares every object's mask with its initial one; an apparent change
-        (IOU under `apparent_change_iou`) or arriving at the end sends it back home along the path. If home
+        (IOU under `apparent_change_iou`; with `plan.past_own_hand`, on the pixels its hand leaves visible)
+        or arriving at the end sends it back home along the path. If home
         does not confirm the change (an occlusion), the trajectory runs again, past that waypoint. Every
         percept's aperture is kept (the Palmar reflex is sensed through it), and on the last way home the
         target's mask and depth range at each graph node (the grasp check of section 5.1.1).
@@ -124,7 +133,9 @@ class TrialWorld:
                 if k <= skip or (plan.watch_until is not None and k > plan.watch_until):
                     continue
                 current = [object_mask_by_hue(percept.rgb, graph.self_model, h, self.perception) for h in hues]
-                if any(iou(a, b) < self.settings.apparent_change_iou for a, b in zip(initial, current)):
+                visible = own_hand_absent(percept.rgb, graph.self_model) if plan.past_own_hand else None
+                if any(apparent_change(a, b, self.settings.apparent_change_iou, visible, self.perception.min_object_pixels)
+                       for a, b in zip(initial, current)):
                     stop, triggered = k, k
                     break
             back = list(zip(waypoints, nodes))[:max(stop - 1, 0)][::-1]  # the way it came
@@ -186,7 +197,8 @@ class TrialWorld:
             path=path, n_f=plan.n_f,
             q_f_star=None if plan.q_f_star is None else np.asarray(plan.q_f_star).tolist(),
             extra=[np.asarray(q).tolist() for q in plan.extra], replace_last=plan.replace_last,
-            w2=plan.w2, watch_until=plan.watch_until, stop_at_reflex=plan.stop_at_reflex, info=plan.info,
+            w2=plan.w2, watch_until=plan.watch_until, stop_at_reflex=plan.stop_at_reflex,
+            past_own_hand=plan.past_own_hand, info=plan.info,
             n_waypoints=last, executed_path=path[: stop + 1], stop_index=stop,
             change_seen_at=triggered, occlusion_reruns=occlusions,
             object_hues=[o.hue for o in objects], ious=ious,
