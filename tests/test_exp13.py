@@ -147,6 +147,7 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
         for a in attempts:
             assert a["grasp"]["agent"] in ("grasp", "weak_grasp", "palmar_bump", "bump", "miss")
             assert a["commanded_aperture"] == 100.0 and a["stop_at_reflex"] == config.grasp.reflex_drop_percent
+            assert a["past_own_hand"]  # a change judged where its own hand leaves the block visible
         if len(attempts) == 2:  # the retry starts where the first attempt left the block
             np.testing.assert_allclose(attempts[1]["placement"]["red"], attempts[0]["block_poses_after"]["red"][4:],
                                        atol=0.1)  # once it has come to rest
@@ -185,7 +186,7 @@ def test_an_exp13_placement_replays_attempt_by_attempt(exp13_run, small_graph, t
     (out / "exp13" / "config.yaml").write_text(dump_config(config))
     (out / "exp13" / "exp13.json").write_text(json.dumps(results))
     for attempt in results["exp13"]["placements"][0]["attempts"]:  # the roll is replayed with the rest
-        assert replay_plan(attempt).w2 == attempt["w2"]
+        assert replay_plan(attempt).w2 == attempt["w2"] and replay_plan(attempt).past_own_hand
     seen = replay(out, "exp13/0", tmp_path / "exp13.html")
     assert seen["outcome"] == seen["saved_outcome"]
     assert (tmp_path / "exp13.html").stat().st_size > 1000

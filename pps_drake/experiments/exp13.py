@@ -7,6 +7,11 @@ and, after an outcome it classifies as anything but a grasp, tries again from wh
 after it, so the results do not depend on the number of workers. Each attempt is scored as Exps 8-12 are
 (the agent's five-way outcome and Drake's, side by side) and checkpointed in DIR/exp13.checkpoint.jsonl.
 The ablation runs the first `exp13.ablation_placements` placements again with each ingredient off.
+
+On the way in, the agent judges an apparent change only on the pixels its own hand leaves visible
+(`Plan.past_own_hand`, with the self-colour model it learned in Exp 1): its hand passing in front of the
+block is no change of the block. The paper's agent turns home at such an occlusion and, finding nothing
+changed there, runs the trajectory again past that waypoint (Exps 3-12 keep that).
 """
 from __future__ import annotations
 
