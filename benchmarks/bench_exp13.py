@@ -5,11 +5,14 @@
 RUN_DIR is a finished `reproduce` folder (its exp13/ included). Exp 12's trials are replays of its final
 plans (grasp/grasp.json, reflex on). Exp 13's first attempts on the same placements are planned again, the
 servo's moves included (without grown nodes, as in the first wave); then the run's retries of each
-placement are replayed, so that a placement's time is that of all its attempts. After one trial of each
-that builds the worlds, it prints the median wall times, their ratios to Exp 12's, the median planning
-time of a first attempt, and how many outcomes match the run's.
+placement are replayed, so that a placement's time is that of all its attempts. Each first attempt is
+also run as the paper's agent judges a change (turning home at its own hand in front of the block, then
+running again past it: `Plan.past_own_hand` off), for the speed-up of judging it past the hand. After
+one trial of each that builds the worlds, it prints the median wall times, their ratios to Exp 12's, the
+median planning time of a first attempt, and how many outcomes match the run's.
 """
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -28,8 +31,10 @@ from pps_drake.logs import quiet_drake
 
 
 class TimedExp13Choice(Exp13Choice):
-    """Exp 13's planner, its planning timed (the servo's rendered moves included)."""
+    """Exp 13's planner, its planning timed (the servo's rendered moves included); with `past_own_hand`
+    False, its plans judge a change as Exps 3-12 do."""
     planning: list = []
+    past_own_hand: bool = True
 
     def build(self, runner: TrialRunner):
         choose = super().build(runner)
@@ -38,8 +43,12 @@ class TimedExp13Choice(Exp13Choice):
             start = time.perf_counter()
             plan = choose(objects)
             TimedExp13Choice.planning.append(time.perf_counter() - start)
-            return plan
+            return dataclasses.replace(plan, past_own_hand=self.past_own_hand)
         return timed_choose
+
+
+class PaperChangeExp13Choice(TimedExp13Choice):
+    past_own_hand = False
 
 
 def timed(runner: TrialRunner, job: TrialJob) -> tuple[dict, float]:
@@ -70,9 +79,9 @@ def main() -> None:
         return TrialJob(f"exp12/{i}", evaluation_placement_key(config.seed, i), (color,), True, FixedPlan(replay_plan(record)),
                         record["commanded_aperture"])
 
-    def exp13_job(i: int, grown: dict) -> TrialJob:
-        policy = TimedExp13Choice(exp13["learned"]["exp4_property"], config.exp13, Ingredients(), grown,
-                             config.grasp.reflex_drop_percent, color)
+    def exp13_job(i: int, grown: dict, choice: type = TimedExp13Choice) -> TrialJob:
+        policy = choice(exp13["learned"]["exp4_property"], config.exp13, Ingredients(), grown,
+                        config.grasp.reflex_drop_percent, color)
         return TrialJob(f"exp13/{i}", evaluation_placement_key(config.seed, i), (color,), True, policy, 100.0)
 
     placements = exp13["placements"][: args.placements]
@@ -80,7 +89,7 @@ def main() -> None:
     runner(exp12_job(0))
     runner(exp13_job(0, no_grown))  # the worlds, and the agent's own world for its moves
     TimedExp13Choice.planning.clear()
-    exp12_times, exp13_times, per_placement, same12, same13 = [], [], [], 0, 0
+    exp12_times, exp13_times, paper_change_times, per_placement, same12, same13 = [], [], [], [], 0, 0
     for p in placements:
         i = p["placement_index"]
         record, wall = timed(runner, exp12_job(i))
@@ -91,6 +100,7 @@ def main() -> None:
         # the run's first attempt was planned with the nodes grown before it: the same only in the first wave
         same13 += verdict(record) == p["attempts"][0]["grasp"]["agent"]
         previous, total = record, wall
+        paper_change_times.append(timed(runner, exp13_job(i, no_grown, PaperChangeExp13Choice))[1])
         for attempt in p["attempts"][1:]:  # the run's retries, replayed from where the last one left the block
             poses = tuple(sorted((c, tuple(q)) for c, q in previous["block_poses_after"].items()))
             job = TrialJob(f"exp13/{i}/retry", evaluation_placement_key(config.seed, i), (color,), True,
@@ -102,6 +112,8 @@ def main() -> None:
     print(json.dumps({"placements": len(placements),
                       "exp12_trial_median_s": round(median12, 3), "exp13_first_attempt_median_s": round(median13, 3),
                       "ratio_first_attempt": round(median13 / median12, 2),
+                      "exp13_first_attempt_paper_change_median_s": round(float(np.median(paper_change_times)), 3),
+                      "speed_up_judging_change_past_the_hand": round(float(np.median(paper_change_times)) / median13, 2),
                       "exp13_planning_median_s": round(float(np.median(TimedExp13Choice.planning)), 3),
                       "exp13_placement_median_s (all attempts)": round(float(np.median(per_placement)), 3),
                       "ratio_placement": round(float(np.median(per_placement)) / median12, 2),
