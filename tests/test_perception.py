@@ -147,7 +147,7 @@ def test_the_hand_in_front_of_a_block_is_no_change_of_it_past_the_hand(truth, mo
         past_hand.append(apparent_change(initial, current, 0.8, own_hand_absent(rgb, model), settings.min_object_pixels))
     assert len(plain) >= 3 and all(plain)
     assert np.mean(past_hand) < 0.2
-    # a block that did move is a change, past the hand or not
+    # a block that did move is a change past the hand; one the hand hides wholly is no evidence of one
     moved = np.roll(initial, 4, axis=1)
     assert apparent_change(initial, moved, 0.8, np.ones_like(initial), settings.min_object_pixels)
     assert not apparent_change(initial, moved, 0.8, np.zeros_like(initial), settings.min_object_pixels)

@@ -103,8 +103,8 @@ class TrialWorld:
 
         At each waypoint the agent compares every object's mask with its initial one; an apparent change
         (IOU under `apparent_change_iou`; with `plan.past_own_hand`, on the pixels its hand leaves visible)
-        or arriving at the end sends it back home along the path. If home
-        does not confirm the change (an occlusion), the trajectory runs again, past that waypoint. Every
+        or arriving at the end sends it back home along the path. If home does not confirm the change (an
+        occlusion), the trajectory runs again, past that waypoint. Every
         percept's aperture is kept (the Palmar reflex is sensed through it), and on the last way home the
         target's mask and depth range at each graph node (the grasp check of section 5.1.1).
         """
