@@ -178,6 +178,10 @@ class Exp13Settings:
     # at each; values within `roll_tolerance` of the best |cos(finger line, o)| count as level.
     roll_candidates: int = 36
     roll_tolerance: float = 0.05
+    # Once the block is in hand, the palm is lifted along the block's axis to these heights above its centre
+    # (m; servoed, `lift_iterations` steps at most each), and carried home over nodes at least that high.
+    lift_points_m: list[float] = field(default_factory=lambda: [0.05, 0.1])
+    lift_iterations: int = 2
     attempts: int = 3  # per placement, the first included: a detected miss or bump is tried again
     wave: int = 8  # attempts run in waves: nodes grown in a wave are there for the waves after it
     ablation_placements: int = 10  # the first this many placements (at most all) run with each ingredient off
@@ -314,6 +318,9 @@ class RunConfig:
                "exp13.servo_tolerance_px must be positive and exp13.servo_max_step within (0, 1] rad")
         _check(e.roll_candidates >= 2 and 0 <= e.roll_tolerance < 1,
                "exp13.roll_candidates must be at least 2 and exp13.roll_tolerance within [0, 1)")
+        _check(len(e.lift_points_m) >= 1 and all(0 < h <= 0.3 for h in e.lift_points_m) and e.lift_iterations >= 1,
+               f"exp13.lift_points_m must be one or more heights within (0, 0.3] m and exp13.lift_iterations "
+               f"at least 1, not {e.lift_points_m} and {e.lift_iterations}")
         _check(e.ablation_placements >= 0, f"exp13.ablation_placements must be >= 0, not {e.ablation_placements}")
         a = self.analysis
         _check(a.perception_nodes >= 1 and a.probe_nodes >= 0,

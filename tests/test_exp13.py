@@ -8,11 +8,22 @@ import numpy as np
 import pytest
 
 from pps_drake.agent import approach
-from pps_drake.agent.approach import ROLL, Ingredients, approach_goals, level_roll, path_avoiding, servo, walk_back
-from pps_drake.agent.jacobian import central_difference_jacobian
+from pps_drake.agent.approach import (
+    ROLL,
+    TOWARD_CAMERA,
+    Ingredients,
+    approach_goals,
+    carry_route,
+    level_roll,
+    path_avoiding,
+    servo,
+    walk_back,
+)
+from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
 from pps_drake.agent.policies import replay_plan
 from pps_drake.config import Exp13Settings, ReachSettings, dump_config
 from pps_drake.experiments.exp13 import Exp13Experiment
+from pps_drake.experiments.grasp_experiments import score
 from pps_drake.experiments.trial_world import TrialWorld
 from pps_drake.pipeline import collect_results
 from pps_drake.replay import replay
@@ -108,6 +119,60 @@ def test_a_path_keeps_off_the_nodes_it_is_told_to_avoid(small_graph):
     assert np.isinf(path_avoiding(graph, np.ones(graph.n_nodes, bool))[0][goal])  # all avoided: unreachable
 
 
+def test_an_edge_that_sweeps_through_the_target_is_avoided_though_both_its_ends_keep_off(small_graph):
+    graph = small_graph[0]
+    prop = {"mask": "hand", "cell": "mask_and_depth"}
+    for i, j in graph.edges:  # an edge whose swept area holds pixels that neither end's hand covers
+        between = graph.swept_edge(i, j)[0] & ~(graph.hand_mask(i) | graph.hand_mask(j))
+        if between.sum() >= 4 and np.isfinite(graph.hand_depth_range[[i, j]]).all():
+            break
+    target = np.zeros(graph.image_shape, bool)
+    row, col = np.argwhere(between)[len(np.argwhere(between)) // 2]
+    target[row, col] = True
+    depth = graph.hand_depth_range[[i, j]].mean(axis=0)
+    found = approach.bumping_edges(graph, target, depth, prop)
+    index = next(k for k, e in enumerate(graph.edges) if tuple(e) == (i, j))
+    assert found[index]
+    # the same as hulling every edge of the graph, as section 4.1.1 defines s_ij
+    exact = [approach.reach.cell(bool((graph.swept_edge(a, b)[0] & target).any()),
+                                 bool(approach.ranges_meet(graph.swept_edge(a, b)[1], depth)))
+             == "mask_and_depth" for a, b in graph.edges]
+    np.testing.assert_array_equal(found, exact)
+    _, predecessors = path_avoiding(graph, np.zeros(graph.n_nodes, bool), found)
+    assert predecessors[j] != i and predecessors[i] != j  # no shortest path runs along it
+    skip = np.zeros(graph.n_nodes, bool)
+    skip[i] = True
+    assert not approach.bumping_edges(graph, target, depth, prop, skip=skip)[index]  # avoided with its node
+
+
+def test_the_carry_route_keeps_the_hand_nearer_the_camera_than_the_lift(small_graph):
+    graph = small_graph[0]
+    palm = scaled_centers(graph.palm_center, 300.0)
+    centre = palm[graph.home] + [0.0, 0.0, 20.0]  # a target 20 scaled px beyond home's palm
+    q_lifted = graph.q[int(np.nanargmin(np.linalg.norm(palm - centre, axis=1)))]
+    above = (palm - centre) @ TOWARD_CAMERA
+    for height in (5.0, 0.0):
+        route = carry_route(graph, palm, q_lifted, centre, TOWARD_CAMERA, height)
+        assert route[-1] == graph.home and len(set(route)) == len(route)
+        edges = graph.adjacency().tocsr()
+        assert all(edges[a, b] > 0 for a, b in zip(route, route[1:]))
+        assert (above[route[:-1]] >= height).all()  # what hangs from the hand keeps clear of the target's place
+    too_high = carry_route(graph, palm, q_lifted, centre, TOWARD_CAMERA, 10 * np.nanmax(above))
+    assert too_high and (above[too_high[:-1]] >= 0.0).all()  # the bar lowered until a path is found
+
+
+def test_a_target_its_own_hand_hides_on_the_way_home_is_no_evidence_of_a_lost_grasp():
+    record = {"apertures": [100.0, 100.0, 40.0, 40.0], "commanded_aperture": 100.0, "ious": [0.1],
+              "return_nodes": [5, 3, 0], "return_hand_meets": [True, False, True],
+              "reflex_active_truth": True, "return_held_truth": [True, True, True],
+              "ground_truth": {"red": {"robot_contact": True, "moved": True}}}
+    assert score(record, 0.6, 20.0, "red")["agent"] == "weak_grasp"  # as Exps 8-12 judge it
+    hidden = {**record, "return_target_seen": [True, False, True]}  # the hand hid it at node 3
+    assert score(hidden, 0.6, 20.0, "red")["agent"] == "grasp"
+    lost = {**record, "return_hand_meets": [True, False, False], "return_target_seen": [True, False, True]}
+    assert score(lost, 0.6, 20.0, "red")["agent"] == "weak_grasp"  # seen away from the hand at home
+
+
 def test_each_ingredient_can_be_switched_off_alone():
     for name in approach.INGREDIENTS:
         off = Ingredients().without(name)
@@ -148,6 +213,9 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
             assert a["grasp"]["agent"] in ("grasp", "weak_grasp", "palmar_bump", "bump", "miss")
             assert a["commanded_aperture"] == 100.0 and a["stop_at_reflex"] == config.grasp.reflex_drop_percent
             assert a["past_own_hand"]  # a change judged where its own hand leaves the block visible
+            assert len(a["return_target_seen"]) == len(a["return_nodes"])
+            if a.get("carry_path"):  # a way home with the block in hand, kept for its replay
+                assert a["carry_path"][-1] == small_graph[0].home and len(a["carry"]) == len(config.exp13.lift_points_m)
         if len(attempts) == 2:  # the retry starts where the first attempt left the block
             np.testing.assert_allclose(attempts[1]["placement"]["red"], attempts[0]["block_poses_after"]["red"][4:],
                                        atol=0.1)  # once it has come to rest
@@ -187,6 +255,7 @@ def test_an_exp13_placement_replays_attempt_by_attempt(exp13_run, small_graph, t
     (out / "exp13" / "exp13.json").write_text(json.dumps(results))
     for attempt in results["exp13"]["placements"][0]["attempts"]:  # the roll is replayed with the rest
         assert replay_plan(attempt).w2 == attempt["w2"] and replay_plan(attempt).past_own_hand
+        assert replay_plan(attempt).carry_path == attempt.get("carry_path", [])
     seen = replay(out, "exp13/0", tmp_path / "exp13.html")
     assert seen["outcome"] == seen["saved_outcome"]
     assert (tmp_path / "exp13.html").stat().st_size > 1000

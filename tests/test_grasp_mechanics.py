@@ -53,6 +53,20 @@ def test_an_approach_along_the_gripper_vector_triggers_the_reflex_and_grasps(sma
     assert result["agent"] == "grasp" and result["truth"] == "grasp"
 
 
+def test_a_closed_hand_goes_home_by_its_carry_route_not_the_way_it_came(small_graph, runner):
+    graph, _, config = small_graph
+    poses = {"red": block_pose_on_table(config.world.scene, X, Y)}
+    plan = top_down_approach(runner, graph, config)
+    came_by = plan.path[1]
+    other = next(int(n) for n in graph.neighbors(graph.home) if int(n) != came_by)
+    plan = dataclasses.replace(plan, stop_at_reflex=20.0, watch_until=2, carry=[plan.extra[0]],
+                               carry_path=[other, graph.home])  # lifted 10 cm, then home by another node
+    record = runner.trial(poses, lambda objects: plan).to_dict()
+    assert record["stop_index"] == 3  # the hand closed at the block
+    assert record["return_nodes"] == [other, graph.home] and record["carry_path"] == [other, graph.home]
+    assert all(record["return_held_truth"]) and outcome(runner, record)["truth"] == "grasp"
+
+
 def test_a_side_swipe_bumps_the_block_without_a_reflex(small_graph, runner):
     graph, _, config = small_graph
     truth, top = runner.truth, config.world.scene.table_top_z

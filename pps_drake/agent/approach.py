@@ -9,28 +9,40 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
   tolerance of the goal (`servo`), instead of one linear step;
 - axis: the approach along the gripper's own axis (Exp 10: cos(m, g) = 1), from a pre-grasp point
   before the target's centre, in a straight final motion into it (`approach_goals`);
-- avoid: a graph path home -> start that keeps off the nodes whose stored hand percept Exp 4's property
-  says meets the target (`path_avoiding`);
+- avoid: a graph path home -> start that keeps off the nodes whose stored hand percept, and the edges whose
+  swept-edge percept, Exp 4's property says meets the target (`bumping_nodes`, `bumping_edges`,
+  `path_avoiding`);
 - grow: the pre-grasp configurations reached safely become new nodes for later attempts (`GrownNodes`);
 - retry: after a detected miss or bump the agent tries again from what it now sees (exp13.py);
 - roll: the wrist's roll w2 chosen so that the finger line it sees is perpendicular to the target's major
-  axis (`level_roll`), the gripper plane that section 5.4.1 calls the most reliable, and held there.
+  axis (`level_roll`), the gripper plane that section 5.4.1 calls the most reliable, and held there;
+- carry: once the hand closes on the block, it lifts it toward the camera (off the table, which lies beyond
+  the block) and carries it home over nodes whose palm is at least that much nearer the camera than the
+  block's centre (`carry_route`), instead of back down the way it came, where the block hanging below the
+  fingers meets the table.
 """
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from pps_drake.agent import grasp, reach
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.jacobian import scaled_centers
+from pps_drake.agent.perception import ranges_meet
 from pps_drake.agent.policies import Plan
 
-INGREDIENTS = ("servo", "axis", "avoid", "grow", "retry", "roll")
+INGREDIENTS = ("servo", "axis", "avoid", "grow", "retry", "roll", "carry")
 ROLL = grasp.W2  # q^7 rolls the hand about the forearm, barely moving it in the image (section 5.4.1)
+# The camera looks down on the table from above it: off the table, toward the camera, along the line of
+# sight (depth falling, the image point kept) is up, within about 30 degrees (scaled (u, v, d)).
+TOWARD_CAMERA = np.array([0.0, 0.0, -1.0])
 
 
 @dataclass(frozen=True)
@@ -42,6 +54,7 @@ class Ingredients:
     grow: bool = True
     retry: bool = True
     roll: bool = True
+    carry: bool = True
 
     def without(self, name: str) -> Ingredients:
         if name not in INGREDIENTS:
@@ -73,12 +86,58 @@ def bumping_nodes(graph: PPSGraph, target_mask: np.ndarray, target_range: np.nda
     return cells == prop["cell"]
 
 
-def path_avoiding(graph: PPSGraph, avoid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distances and predecessors from home over the graph without the `avoid` nodes (scipy's Dijkstra on
-    the edge lengths). Home itself is never avoided."""
+def inside_convex(points: np.ndarray, hull: np.ndarray) -> np.ndarray:
+    """Which of the (P, 2) points lie in or on the convex polygon `hull` (K, 2 vertices in order)."""
+    edge = np.roll(hull, -1, axis=0) - hull
+    offset = points[None, :, :] - hull[:, None, :]
+    cross = edge[:, None, 0] * offset[:, :, 1] - edge[:, None, 1] * offset[:, :, 0]
+    return (cross >= 0).all(axis=0) | (cross <= 0).all(axis=0)
+
+
+def bumping_edges(graph: PPSGraph, target_mask: np.ndarray, target_range: np.ndarray, prop: dict,
+                  skip: np.ndarray | None = None) -> np.ndarray:
+    """The edges whose swept-edge percept s_ij (the convex hull of both hand masks and their joint depth
+    range, section 4.1.1; one of Exp 4's three percepts) has Exp 4's chosen intersection property with the
+    target: where the hand would sweep through it between two nodes that each keep off it. Edges with an
+    end in `skip` (nodes avoided anyway) are not tested, and are False."""
+    edges = graph.edges
+    rows, cols = np.nonzero(target_mask)
+    ranges = graph.hand_depth_range[edges]  # (E, 2 ends, [min, max])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # an edge whose hand was seen at neither end
+        swept_range = np.column_stack([np.nanmin(ranges[:, :, 0], axis=1), np.nanmax(ranges[:, :, 1], axis=1)])
+    meets_depth = ranges_meet(swept_range, target_range)
+    meets_mask = np.zeros(len(edges), bool)
+    (hulls, boxes), pixels = graph.hand_hulls(), np.column_stack([cols, rows]).astype(float)
+    tested = np.ones(len(edges), bool) if skip is None else ~(skip[edges[:, 0]] | skip[edges[:, 1]])
+    if len(pixels) == 0:
+        return np.zeros(len(edges), bool)
+    # only an edge whose hulls' joint box meets the target's box can sweep through it
+    low = np.fmin(boxes[edges[:, 0], :2], boxes[edges[:, 1], :2])
+    high = np.fmax(boxes[edges[:, 0], 2:], boxes[edges[:, 1], 2:])
+    near = (low <= pixels.max(axis=0)).all(axis=1) & (high >= pixels.min(axis=0)).all(axis=1)  # NaN: not near
+    if prop["cell"] == "mask_and_depth":
+        near &= meets_depth  # the only mask meets that can matter
+    for k in np.flatnonzero(near & tested):
+        corners = np.vstack([h for h in (hulls[edges[k, 0]], hulls[edges[k, 1]]) if h is not None])
+        hull = cv2.convexHull(corners.astype(np.int32)).reshape(-1, 2).astype(float)
+        meets_mask[k] = (bool(inside_convex(pixels, hull).any()) if len(hull) >= 3
+                         else bool((graph.swept_edge(*edges[k])[0] & target_mask).any()))
+    cells = np.where(meets_mask, 0, 2) + np.where(meets_depth, 0, 1)  # indices into reach.CELLS, as reach.cell
+    return (cells == reach.CELLS.index(prop["cell"])) & tested
+
+
+def path_avoiding(graph: PPSGraph, avoid: np.ndarray,
+                  avoid_edges: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Distances and predecessors from home over the graph without the `avoid` nodes and the `avoid_edges`
+    (scipy's Dijkstra on the edge lengths). Home itself is never avoided."""
     keep = ~np.asarray(avoid, bool)
     keep[graph.home] = True
     adjacency = graph.adjacency().tocsr()
+    if avoid_edges is not None and np.any(avoid_edges):
+        i, j = graph.edges[np.asarray(avoid_edges, bool)].T
+        cut = csr_matrix((np.ones(2 * len(i)), (np.r_[i, j], np.r_[j, i])), shape=adjacency.shape)
+        adjacency = adjacency - adjacency.multiply(cut.astype(bool))
     mask = keep.astype(float)
     pruned = adjacency.multiply(mask[:, None]).multiply(mask[None, :]).tocsr()
     pruned.eliminate_zeros()
@@ -152,6 +211,28 @@ def level_roll(q: np.ndarray, object_axis: np.ndarray, finger_line: Callable[[np
     return float(candidates[choice]), float(cosine[choice])
 
 
+def carry_route(graph: PPSGraph, palm: np.ndarray, q_lifted: np.ndarray, centre: np.ndarray, up: np.ndarray,
+                height: float) -> list[int]:
+    """The graph nodes from near the lifted hand to home, every one with its palm at least `height` above
+    the target's centre along `up` (scaled), so that what hangs from the hand clears where the target
+    stood. The entry is the nearest such node to q_lifted in joint space (a short move). If no path keeps
+    that high, the bar is lowered by quarters (at 0 it keeps the nodes above the centre). Empty if home
+    cannot be reached at all.
+
+    `palm`: every node's palm centre (scaled)."""
+    above = (np.asarray(palm, float) - np.asarray(centre, float)[None]) @ np.asarray(up, float)
+    for fraction in (1.0, 0.75, 0.5, 0.25, 0.0):
+        keep = np.isfinite(above) & (above >= fraction * height)
+        distance, predecessors = path_avoiding(graph, ~keep)
+        reachable = keep & np.isfinite(distance)
+        reachable[graph.home] = False
+        if reachable.any():
+            joint_distance = np.linalg.norm(graph.q - np.asarray(q_lifted, float)[None], axis=1)
+            entry = int(np.argmin(np.where(reachable, joint_distance, np.inf)))
+            return walk_back(predecessors, graph.home, entry)[::-1]
+    return []
+
+
 @dataclass
 class GrownNodes:
     """Configurations the agent reached safely near earlier targets (goal-directed growth): each with the
@@ -215,7 +296,9 @@ class Exp13Planner:
         offsets = np.asarray(s.approach_points_m if use.axis else [0.0], float) * self.scale
         avoid = (bumping_nodes(graph, target.mask, target.depth_range, self.prop) if use.avoid
                  else np.zeros(graph.n_nodes, bool))
-        distance, predecessors = path_avoiding(graph, avoid)
+        avoid_edges = (bumping_edges(graph, target.mask, target.depth_range, self.prop, skip=avoid) if use.avoid
+                       else np.zeros(len(graph.edges), bool))
+        distance, predecessors = path_avoiding(graph, avoid, avoid_edges)
         # Where to start: the known configuration (node or grown node) nearest its own pre-grasp point.
         palms = np.vstack([self.palm, np.reshape(self.grown.palm, (-1, 3))])
         directions = np.vstack([self.directions, np.reshape(self.grown.direction, (-1, 3))])
@@ -255,16 +338,28 @@ class Exp13Planner:
             extra.append(q.copy())
             residuals.append(residual)
             steps.append(made)
+        carry, carry_path, lift = [], [], None
+        if use.carry:
+            for height in np.asarray(s.lift_points_m, float) * self.scale:
+                q_lift, residual, _, jac = servo(extra[-1] if not carry else carry[-1], centre + height * TOWARD_CAMERA,
+                                                 self.jacobians.observe, self.jacobians.probe, s.lift_iterations,
+                                                 s.servo_tolerance_px, s.servo_max_step, lower, upper, reuse=jac,
+                                                 hold=hold)
+                carry.append(q_lift.copy())
+            carry_path = carry_route(graph, self.palm, carry[-1], centre, TOWARD_CAMERA, height)
+            lift = {"height_px": float(height), "residual_px": float(residual),
+                    "carry_nodes": len(carry_path)}
         before_final = len(path) - 1 + len(prefix)
         watched = before_final + 1 if use.axis else before_final
         info = {"policy": "exp13: along the gripper axis" if use.axis else "exp13: to the target's centre",
                 "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]),
-                "avoided_nodes": int(avoid.sum()), "servo_residual_px": [float(r) for r in residuals],
+                "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()), "servo_residual_px": [float(r) for r in residuals],
                 "servo_steps": steps, "grown_nodes": len(self.grown),
-                "roll": None if w2 is None else {"w2": w2, "cosine": roll_cosine},
+                "roll": None if w2 is None else {"w2": w2, "cosine": roll_cosine}, "lift": lift,
                 "pre_grasp": {"q": extra[0].tolist(), "palm": goals[0].tolist(), "direction": direction.tolist(),
                               "length": float(length), "path": [int(n) for n in path], "waypoint": before_final + 1}}
         # w2 set at every waypoint, as Exp 12 sets it: no sudden roll near the target
         return Plan(path=[int(n) for n in path], n_f=int(path[-1]), extra=prefix + extra, q_f_star=extra[-1],
                          w2=w2, info=info, target_color=self.target_color, watch_until=watched,
-                         stop_at_reflex=self.drop_percent, past_own_hand=True)
+                         stop_at_reflex=self.drop_percent, past_own_hand=True,
+                         carry=carry if carry_path else [], carry_path=carry_path)

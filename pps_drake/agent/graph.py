@@ -27,6 +27,7 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import cv2
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -89,6 +90,7 @@ class PPSGraph:
     home_depth: np.ndarray
     meta: dict = field(default_factory=dict)
     _adjacency: csr_matrix | None = field(default=None, repr=False, compare=False)
+    _hand_hulls: list | None = field(default=None, repr=False, compare=False)
 
     # ---- construction -------------------------------------------------------------------------------
     @classmethod
@@ -151,6 +153,20 @@ class PPSGraph:
 
     def hand_mask(self, i: int) -> np.ndarray:
         return unpack_masks(self.hand_masks[i], self.image_shape)[0]
+
+    def hand_hulls(self) -> tuple[list[np.ndarray | None], np.ndarray]:
+        """Each stored hand mask's convex hull, as its vertices (K, 2) of (u, v) pixels (None where the hand
+        was unseen), and the hulls' boxes (N, 4: u and v minima, then maxima; NaN where unseen). The hull
+        of two nodes' hulls outlines their swept-edge mask s_ij."""
+        if self._hand_hulls is None:
+            hulls, boxes = [], np.full((self.n_nodes, 4), np.nan)
+            for i, mask in enumerate(unpack_masks(self.hand_masks, self.image_shape)):
+                points = cv2.findNonZero(mask.astype(np.uint8))
+                hulls.append(None if points is None else cv2.convexHull(points).reshape(-1, 2))
+                if points is not None:
+                    boxes[i] = np.r_[hulls[-1].min(axis=0), hulls[-1].max(axis=0)]
+            self._hand_hulls = (hulls, boxes)
+        return self._hand_hulls
 
     def swept_edge(self, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
         """s_ij, the area swept moving between n_i and n_j (convex hull of both hand masks), and its depth

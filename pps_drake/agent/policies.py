@@ -26,7 +26,9 @@ class Plan:
     expects its hand at the target and no longer turns back at an apparent change; with `stop_at_reflex`
     (a drop in %) it turns back once it senses its hand closing unbidden (Exp. 13's final motion). With
     `past_own_hand` an apparent change is judged only on the pixels its own hand does not cover then
-    (Exp. 13: its hand in front of the target is no change of the target)."""
+    (Exp. 13: its hand in front of the target is no change of the target). With `carry_path` (graph nodes
+    to home), a hand that closed unbidden after waypoint `watch_until` goes home through the `carry`
+    configurations and then those nodes, not the way it came (Exp. 13's lift and carry)."""
     path: list[int]
     n_f: int
     extra: list = field(default_factory=list)
@@ -38,6 +40,8 @@ class Plan:
     watch_until: int | None = None
     stop_at_reflex: float | None = None
     past_own_hand: bool = False
+    carry: list = field(default_factory=list)
+    carry_path: list[int] = field(default_factory=list)
 
     def waypoints(self, graph: PPSGraph) -> tuple[list[np.ndarray], list[int]]:
         """The configurations to visit after home, and the graph node of each (-1 for extra ones)."""
@@ -47,6 +51,15 @@ class Plan:
         if self.w2 is not None:
             configurations = list(grasp.with_wrist(np.array(configurations).reshape(-1, 7), self.w2))
         return configurations, nodes
+
+    def carry_waypoints(self, graph: PPSGraph) -> list[tuple[np.ndarray, int]]:
+        """The way home with something in the hand: (configuration, graph node or -1), home last and as
+        stored; w2, if set, held until then."""
+        nodes = [int(n) for n in self.carry_path if n != graph.home]
+        configurations = [np.asarray(q, float) for q in self.carry] + [graph.q[n] for n in nodes]
+        if self.w2 is not None and configurations:
+            configurations = list(grasp.with_wrist(np.array(configurations).reshape(-1, 7), self.w2))
+        return list(zip(configurations, [-1] * len(self.carry) + nodes)) + [(graph.q[graph.home], graph.home)]
 
 
 def plan_of(graph: PPSGraph, choice) -> Plan:
@@ -73,7 +86,9 @@ def replay_plan(record: dict) -> Plan:
         extra, replace_last = ([] if q_final is None else [q_final]), q_final is not None and len(path) > 1
     return Plan(path=path, n_f=int(record["n_f"]), extra=extra, replace_last=replace_last, q_f_star=q_final,
                 w2=record.get("w2"), info=dict(record.get("info", {})), watch_until=record.get("watch_until"),
-                stop_at_reflex=record.get("stop_at_reflex"), past_own_hand=bool(record.get("past_own_hand", False)))
+                stop_at_reflex=record.get("stop_at_reflex"), past_own_hand=bool(record.get("past_own_hand", False)),
+                carry=[np.asarray(q, float) for q in record.get("carry", [])],
+                carry_path=[int(n) for n in record.get("carry_path", [])])
 
 
 class JacobianSource:

@@ -37,6 +37,8 @@ class TrialRecord:
     watch_until: int | None = None
     stop_at_reflex: float | None = None
     past_own_hand: bool = False
+    carry: list | None = None  # Exp 13's way home with the block in hand (`Plan.carry`, `Plan.carry_path`)
+    carry_path: list | None = None
     info: dict = field(default_factory=dict)
     n_waypoints: int = 0
     executed_path: list = field(default_factory=list)
@@ -55,12 +57,16 @@ class TrialRecord:
     return_nodes: list = field(default_factory=list)
     return_hand_meets: list | None = None  # None: no object was seen, so nothing to check on the way home
     return_held_truth: list | None = None
+    # with `past_own_hand` (Exp 13): was the target seen at all (min_object_pixels) at each node of the way
+    # home? Where its own hand hides it, the agent's check there is no evidence either way
+    return_target_seen: list | None = None
     block_poses_after: dict = field(default_factory=dict)  # colour -> [qw, qx, qy, qz, x, y, z] at the end
 
     def to_dict(self) -> dict:
         """The stored form: every field in order, less the optional ones that were never set."""
         out = dataclasses.asdict(self)
-        for name in ("object_masks", "return_hand_meets", "return_held_truth"):
+        for name in ("carry", "carry_path", "object_masks", "return_hand_meets", "return_held_truth",
+                     "return_target_seen"):
             if out[name] is None:
                 del out[name]
         return out

@@ -104,7 +104,8 @@ class TrialWorld:
         At each waypoint the agent compares every object's mask with its initial one; an apparent change
         (IOU under `apparent_change_iou`; with `plan.past_own_hand`, on the pixels its hand leaves visible)
         or arriving at the end sends it back home along the path. If home does not confirm the change (an
-        occlusion), the trajectory runs again, past that waypoint. Every
+        occlusion), the trajectory runs again, past that waypoint. A hand that closed unbidden after
+        `plan.watch_until` goes home by `plan.carry_waypoints` if the plan has them (Exp 13). Every
         percept's aperture is kept (the Palmar reflex is sensed through it), and on the last way home the
         target's mask and depth range at each graph node (the grasp check of section 5.1.1).
         """
@@ -123,12 +124,12 @@ class TrialWorld:
         skip, occlusions = 0, 0
         apertures = [float(start.q[7])]
         while True:
-            stop, triggered = last, None
+            stop, triggered, closed = last, None, False
             for k, q in enumerate(waypoints, start=1):
                 percept = self._go(q, aperture)
                 apertures.append(float(percept.q[7]))
                 if plan.stop_at_reflex is not None and percept.q[7] < aperture - plan.stop_at_reflex:
-                    stop = k  # the hand closed unbidden: the grasp is made, go home with it
+                    stop, closed = k, True  # the hand closed unbidden: the grasp is made, go home with it
                     break
                 if k <= skip or (plan.watch_until is not None and k > plan.watch_until):
                     continue
@@ -138,8 +139,11 @@ class TrialWorld:
                        for a, b in zip(initial, current)):
                     stop, triggered = k, k
                     break
-            back = list(zip(waypoints, nodes))[:max(stop - 1, 0)][::-1]  # the way it came
-            back.append((home_q, graph.home))
+            if closed and plan.carry_path and (plan.watch_until is None or stop > plan.watch_until):
+                back = plan.carry_waypoints(graph)  # lifted, then home over nodes kept high
+            else:
+                back = list(zip(waypoints, nodes))[:max(stop - 1, 0)][::-1]  # the way it came
+                back.append((home_q, graph.home))
             way_home = []
             for q, n in back:
                 final_percept = self._go(q, aperture)
@@ -167,6 +171,8 @@ class TrialWorld:
             meets = return_intersections(graph, record.return_nodes, masks, ranges) if len(way_home) else []
             record.return_hand_meets = [bool(v) for v in meets]
             record.return_held_truth = [h for _, _, h in way_home]
+            if plan.past_own_hand:  # Exp 13: where its own hand hides the target, the check says nothing
+                record.return_target_seen = [bool(m.sum() >= self.perception.min_object_pixels) for m in masks]
         return record
 
     def _held_truth(self, color: str | None) -> bool:
@@ -199,6 +205,8 @@ class TrialWorld:
             extra=[np.asarray(q).tolist() for q in plan.extra], replace_last=plan.replace_last,
             w2=plan.w2, watch_until=plan.watch_until, stop_at_reflex=plan.stop_at_reflex,
             past_own_hand=plan.past_own_hand, info=plan.info,
+            carry=[np.asarray(q).tolist() for q in plan.carry] if plan.carry_path else None,
+            carry_path=[int(n) for n in plan.carry_path] if plan.carry_path else None,
             n_waypoints=last, executed_path=path[: stop + 1], stop_index=stop,
             change_seen_at=triggered, occlusion_reruns=occlusions,
             object_hues=[o.hue for o in objects], ious=ious,

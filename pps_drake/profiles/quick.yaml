@@ -86,6 +86,8 @@ exp13:
   short_gripper_cost: 5.0
   roll_candidates: 36
   roll_tolerance: 0.05
+  lift_points_m: [0.05, 0.1]
+  lift_iterations: 2
   attempts: 3
   wave: 8
   ablation_placements: 0  # the first command's 3 minutes; the paper profile runs it on 10
