@@ -85,8 +85,9 @@ def exp13_section(e: dict) -> list[str]:
              "Not in the paper: the agent servos its palm (eq. 13, repeated on its own percepts) to a pre-grasp "
              "point on its gripper axis, moves along that axis into the block (Exp 10's criterion), rolls its "
              "wrist so that the finger line it sees is perpendicular to the block's axis (section 5.4.1), keeps "
-             "its path off the nodes Exp 4 says meet the block, grows nodes where it reached safely, and tries "
-             f"again after a detected miss or bump. {n} placements (those of Exps 3-12), 95 % Wilson intervals.", "",
+             "its path off the nodes and swept edges Exp 4 says meet the block, carries a grasped block home "
+             "lifted toward the camera over high nodes, grows nodes where it reached safely, and tries again "
+             f"after a detected miss or bump. {n} placements (those of Exps 3-12), 95 % Wilson intervals.", "",
              "Reach counts a placement's attempts (any one); the outcomes are each placement's last attempt's.", "",
              "| | agent [95 % CI] | ground truth |", "| --- | --- | --- |",
              f"| reach l (sensed at the end of the approach) | {rate(e['reach']['l'])} | |",
