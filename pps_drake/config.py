@@ -178,8 +178,8 @@ class Exp13Settings:
     # at each; values within `roll_tolerance` of the best |cos(finger line, o)| count as level.
     roll_candidates: int = 36
     roll_tolerance: float = 0.05
-    # Once the block is in hand, the palm is lifted along the block's axis to these heights above its centre
-    # (m; servoed, `lift_iterations` steps at most each), and carried home over nodes at least that high.
+    # Once the block is in hand, the palm is lifted toward the camera to these heights above the block's
+    # centre (m; servoed, `lift_iterations` steps at most each), and carried home over nodes at least that high.
     lift_points_m: list[float] = field(default_factory=lambda: [0.05, 0.1])
     lift_iterations: int = 2
     attempts: int = 3  # per placement, the first included: a detected miss or bump is tried again

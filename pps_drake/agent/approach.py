@@ -340,11 +340,11 @@ class Exp13Planner:
             steps.append(made)
         carry, carry_path, lift = [], [], None
         if use.carry:
+            q_lift = extra[-1]
             for height in np.asarray(s.lift_points_m, float) * self.scale:
-                q_lift, residual, _, jac = servo(extra[-1] if not carry else carry[-1], centre + height * TOWARD_CAMERA,
-                                                 self.jacobians.observe, self.jacobians.probe, s.lift_iterations,
-                                                 s.servo_tolerance_px, s.servo_max_step, lower, upper, reuse=jac,
-                                                 hold=hold)
+                q_lift, residual, _, jac = servo(q_lift, centre + height * TOWARD_CAMERA, self.jacobians.observe,
+                                                 self.jacobians.probe, s.lift_iterations, s.servo_tolerance_px,
+                                                 s.servo_max_step, lower, upper, reuse=jac, hold=hold)
                 carry.append(q_lift.copy())
             carry_path = carry_route(graph, self.palm, carry[-1], centre, TOWARD_CAMERA, height)
             lift = {"height_px": float(height), "residual_px": float(residual),
@@ -353,7 +353,8 @@ class Exp13Planner:
         watched = before_final + 1 if use.axis else before_final
         info = {"policy": "exp13: along the gripper axis" if use.axis else "exp13: to the target's centre",
                 "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]),
-                "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()), "servo_residual_px": [float(r) for r in residuals],
+                "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()),
+                "servo_residual_px": [float(r) for r in residuals],
                 "servo_steps": steps, "grown_nodes": len(self.grown),
                 "roll": None if w2 is None else {"w2": w2, "cosine": roll_cosine}, "lift": lift,
                 "pre_grasp": {"q": extra[0].tolist(), "palm": goals[0].tolist(), "direction": direction.tolist(),

@@ -90,7 +90,7 @@ class PPSGraph:
     home_depth: np.ndarray
     meta: dict = field(default_factory=dict)
     _adjacency: csr_matrix | None = field(default=None, repr=False, compare=False)
-    _hand_hulls: list | None = field(default=None, repr=False, compare=False)
+    _hand_hulls: tuple | None = field(default=None, repr=False, compare=False)
 
     # ---- construction -------------------------------------------------------------------------------
     @classmethod
