@@ -133,11 +133,17 @@ def test_an_edge_that_sweeps_through_the_target_is_avoided_though_both_its_ends_
     found = approach.bumping_edges(graph, target, depth, prop)
     index = next(k for k, e in enumerate(graph.edges) if tuple(e) == (i, j))
     assert found[index]
-    # the same as hulling every edge of the graph, as section 4.1.1 defines s_ij
-    exact = [approach.reach.cell(bool((graph.swept_edge(a, b)[0] & target).any()),
-                                 bool(approach.ranges_meet(graph.swept_edge(a, b)[1], depth)))
-             == "mask_and_depth" for a, b in graph.edges]
-    np.testing.assert_array_equal(found, exact)
+    # the same as hulling every edge of the graph, as section 4.1.1 defines s_ij; also for a block-sized
+    # target that some edges' end hands cover
+    block = np.zeros(graph.image_shape, bool)
+    u, v = np.round(np.nanmean(graph.palm_center[:, :2], axis=0)).astype(int)
+    block[v - 8:v + 8, u - 3:u + 3] = True
+    for mask, found_here in ((target, found), (block, approach.bumping_edges(graph, block, depth, prop))):
+        exact = [approach.reach.cell(bool((graph.swept_edge(a, b)[0] & mask).any()),
+                                     bool(approach.ranges_meet(graph.swept_edge(a, b)[1], depth)))
+                 == "mask_and_depth" for a, b in graph.edges]
+        np.testing.assert_array_equal(found_here, exact)
+    assert approach.bumping_edges(graph, block, depth, prop).sum() > found.sum()
     _, predecessors = path_avoiding(graph, np.zeros(graph.n_nodes, bool), found)
     assert predecessors[j] != i and predecessors[i] != j  # no shortest path runs along it
     skip = np.zeros(graph.n_nodes, bool)

@@ -86,14 +86,6 @@ def bumping_nodes(graph: PPSGraph, target_mask: np.ndarray, target_range: np.nda
     return cells == prop["cell"]
 
 
-def inside_convex(points: np.ndarray, hull: np.ndarray) -> np.ndarray:
-    """Which of the (P, 2) points lie in or on the convex polygon `hull` (K, 2 vertices in order)."""
-    edge = np.roll(hull, -1, axis=0) - hull
-    offset = points[None, :, :] - hull[:, None, :]
-    cross = edge[:, None, 0] * offset[:, :, 1] - edge[:, None, 1] * offset[:, :, 0]
-    return (cross >= 0).all(axis=0) | (cross <= 0).all(axis=0)
-
-
 def bumping_edges(graph: PPSGraph, target_mask: np.ndarray, target_range: np.ndarray, prop: dict,
                   skip: np.ndarray | None = None) -> np.ndarray:
     """The edges whose swept-edge percept s_ij (the convex hull of both hand masks and their joint depth
@@ -107,8 +99,7 @@ def bumping_edges(graph: PPSGraph, target_mask: np.ndarray, target_range: np.nda
         warnings.simplefilter("ignore", RuntimeWarning)  # an edge whose hand was seen at neither end
         swept_range = np.column_stack([np.nanmin(ranges[:, :, 0], axis=1), np.nanmax(ranges[:, :, 1], axis=1)])
     meets_depth = ranges_meet(swept_range, target_range)
-    meets_mask = np.zeros(len(edges), bool)
-    (hulls, boxes), pixels = graph.hand_hulls(), np.column_stack([cols, rows]).astype(float)
+    (hulls, boxes), pixels = graph.hand_hulls(), np.column_stack([cols, rows]).astype(np.int32)
     tested = np.ones(len(edges), bool) if skip is None else ~(skip[edges[:, 0]] | skip[edges[:, 1]])
     if len(pixels) == 0:
         return np.zeros(len(edges), bool)
@@ -118,11 +109,19 @@ def bumping_edges(graph: PPSGraph, target_mask: np.ndarray, target_range: np.nda
     near = (low <= pixels.max(axis=0)).all(axis=1) & (high >= pixels.min(axis=0)).all(axis=1)  # NaN: not near
     if prop["cell"] == "mask_and_depth":
         near &= meets_depth  # the only mask meets that can matter
-    for k in np.flatnonzero(near & tested):
-        corners = np.vstack([h for h in (hulls[edges[k, 0]], hulls[edges[k, 1]]) if h is not None])
-        hull = cv2.convexHull(corners.astype(np.int32)).reshape(-1, 2).astype(float)
-        meets_mask[k] = (bool(inside_convex(pixels, hull).any()) if len(hull) >= 3
-                         else bool((graph.swept_edge(*edges[k])[0] & target_mask).any()))
+    # an end whose own hand mask meets the target needs no hull: s_ij holds both masks
+    end_meets = graph.intersecting_nodes(target_mask, target_range, kind="hand")["mask"]
+    meets_mask = end_meets[edges[:, 0]] | end_meets[edges[:, 1]]
+    candidates = np.flatnonzero(near & tested & ~meets_mask)
+    # s_ij rasterised exactly as `PPSGraph.swept_edge` does (cv2.fillConvexPoly on the whole image: a
+    # smaller canvas clips the polygon and moves its edge pixels), read only over the target's box
+    (u0, v0), (u1, v1) = pixels.min(axis=0), pixels.max(axis=0) + 1
+    box, canvas = target_mask[v0:v1, u0:u1], np.empty(target_mask.shape, np.uint8)
+    for k in candidates:
+        canvas[v0:v1, u0:u1] = 0  # fillConvexPoly only adds; only the box is read
+        ends = [h for h in (hulls[edges[k, 0]], hulls[edges[k, 1]]) if h is not None]
+        cv2.fillConvexPoly(canvas, cv2.convexHull(np.vstack(ends)), 1)
+        meets_mask[k] = bool(canvas[v0:v1, u0:u1][box].any())
     cells = np.where(meets_mask, 0, 2) + np.where(meets_depth, 0, 1)  # indices into reach.CELLS, as reach.cell
     return (cells == reach.CELLS.index(prop["cell"])) & tested
 
