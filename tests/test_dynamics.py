@@ -4,6 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 from conftest import random_valid_configurations
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import Simulator
 
 from pps_drake.config import ReflexSettings, SceneSettings
@@ -102,3 +103,22 @@ def test_contact_monitor_is_silent_when_nothing_touches(dynamic_config):
     log = world.contact_monitor.log(world.contact_monitor.GetMyContextFromRoot(context))
     assert not log.touched_by
     assert world.port("reflex_active").Eval(context)[0] == 0.0
+
+
+@pytest.mark.parametrize("lying", [False, True], ids=["standing", "lying on its side"])
+def test_a_block_at_rest_on_the_table_stays_put_on_its_face(dynamic_config, lying):
+    """The table top is compliant, so the block rests on a contact patch over its whole face. With point
+    contact between two rigid boxes it rested on one corner point, and lying it sank 8 mm into the table
+    and crept 3 mm a second: a block that no one touched would have been seen to move."""
+    world = build_world(dynamic_config)
+    scene = dynamic_config.scene
+    half = (scene.block_size[0] if lying else scene.block_size[2]) / 2
+    pose = RigidTransform(RollPitchYaw(0.0, np.pi / 2 if lying else 0.0, 0.4), [0.8, -0.1, scene.table_top_z + half + 5e-4])
+    simulator, context = start(world, block_poses={"red": pose})
+    simulator.AdvanceTo(0.5)  # it settles onto the table
+    settled = world.block_poses(context)["red"]
+    simulator.AdvanceTo(2.5)
+    after = world.block_poses(context)["red"]
+    assert abs(settled.translation()[2] - (scene.table_top_z + half)) < 5e-4  # on the table, not in it
+    assert np.linalg.norm(after.translation() - settled.translation()) < 1e-4  # at rest, not creeping
+    assert np.abs(after.rotation().matrix() - settled.rotation().matrix()).max() < 1e-3  # nor turning

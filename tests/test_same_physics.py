@@ -1,7 +1,10 @@
 """Speed work must not change the physics it keeps: trials against golden records of the code before it.
 
 `tests/data/golden_trials.json` holds six trials' records (three placements, reflex off and on; bumps
-and a clear miss) made by commit 0fb9f21, before the speed work, on the suite's small graph. With every
+and a clear miss) on the suite's small graph. Commit 0fb9f21 made them, before the speed work; they were
+made again, with the fields they had, when the table top became compliant hydroelastic (the physics
+changed on purpose: blocks had rested on one point-contact corner). The outcomes they record (contact,
+moved) did not change then; the block's exact poses, apertures and IOUs did. With every
 move simulated (`control.free_motion: dynamic`) today's code must give them back exactly. With free
 moves made kinematically (`free_motion: kinematic`), the ground truth's contact and movement must stay
 the same.
