@@ -10,7 +10,7 @@ Stages, each in its own place under the output folder:
     analysis  analysis/                            the ground-truth study
 
 A stage writes `<stage>.stage.json` when it ends: the fingerprint of its inputs (its part of the config,
-the seed, the digests of the files it read) and its wall time. On a rerun a stage whose fingerprint is
+the seed, the model files' digest, the digests of the files it read) and its wall time. On a rerun a stage whose fingerprint is
 unchanged is skipped; a changed one starts over (its stale checkpoint removed). Inside a stage the
 checkpoints of babble, reach, grasp and exp13 keep the work done, so an interrupt loses at most the trial in
 progress. `results.json` holds every figure of `report.md`; it depends only on the config and seed
@@ -34,6 +34,7 @@ from pps_drake.experiments.sets import GRASP_SETS, REACH_SETS
 from pps_drake.fileio import write_atomic, write_json
 from pps_drake.logs import log
 from pps_drake.runlock import RunLock
+from pps_drake.sim.models import models_dir
 
 STAGES = ("babble", "reach", "grasp", "exp13", "analysis")
 PROFILES = ("quick", "paper", "handpicked")
@@ -62,6 +63,16 @@ def file_digest(path: Path) -> str:
     return h.hexdigest()
 
 
+def models_digest(root: Path | None = None) -> str:
+    """One digest of every file of the model package (default: the one this code loads): the world's
+    geometry and physics are an input of every stage."""
+    root = models_dir() if root is None else root
+    h = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.is_file()):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
+
+
 def versions() -> dict:
     import cv2
     import numpy
@@ -86,7 +97,7 @@ class Pipeline:
         return self.out / f"{stage}.stage.json"
 
     def _fingerprint(self, stage: str) -> str:
-        fingerprint, p = stage_fingerprint(self.config, stage), self.paths
+        fingerprint, p = stage_fingerprint(self.config, stage) + f"models {models_digest()}\n", self.paths
         if stage == "babble":
             return fingerprint
         fingerprint += f"graph {file_digest(p['graph'])}"

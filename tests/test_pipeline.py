@@ -8,7 +8,7 @@ import pytest
 
 from pps_drake.cli import main
 from pps_drake.config import BabbleSettings, RunConfig, dump_config, load_run_config
-from pps_drake.pipeline import Pipeline, load_profile, profile_path
+from pps_drake.pipeline import Pipeline, load_profile, models_digest, profile_path
 from pps_drake.sweep import metrics, parse_seeds, spread, sweep
 
 
@@ -47,6 +47,23 @@ def test_same_seed_same_results_and_unchanged_stages_are_skipped(tmp_path, caplo
     other = Pipeline(dataclasses.replace(config, seed=1), tmp_path / "a").run(until="babble")
     assert caplog.messages[-1].startswith("babble: done")
     assert other["exp1"] != first["exp1"]
+
+
+def test_a_changed_model_file_changes_every_stages_fingerprint(tmp_path, monkeypatch):
+    """The world's physics is in its model files: a run made with other models must not be skipped."""
+    import shutil
+
+    from pps_drake import pipeline
+    from pps_drake.sim.models import models_dir
+    models = tmp_path / "models"
+    shutil.copytree(models_dir(), models)
+    assert models_digest(models) == models_digest()
+    monkeypatch.setattr(pipeline, "models_dir", lambda: models)
+    run = Pipeline(RunConfig(), tmp_path / "run")
+    before = run._fingerprint("babble")
+    table = models / "table.sdf"
+    table.write_text(table.read_text().replace("1e7", "1e8"))
+    assert run._fingerprint("babble") != before
 
 
 def test_reproduce_from_the_command_line_writes_the_report(tmp_path, capsys):
