@@ -10,11 +10,11 @@ Stages, each in its own place under the output folder:
     analysis  analysis/                            the ground-truth study
 
 A stage writes `<stage>.stage.json` when it ends: the fingerprint of its inputs (its part of the config,
-the seed, the model files' digest, the digests of the files it read) and its wall time. On a rerun a stage whose fingerprint is
-unchanged is skipped; a changed one starts over (its stale checkpoint removed). Inside a stage the
-checkpoints of babble, reach, grasp and exp13 keep the work done, so an interrupt loses at most the trial in
-progress. `results.json` holds every figure of `report.md`; it depends only on the config and seed
-(timings and versions live in `stages.json`), so the same config gives the same file.
+the seed, the model files' digest, the digests of the files it read) and its wall time. On a rerun a
+stage whose fingerprint is unchanged is skipped; a changed one starts over (its stale checkpoint removed).
+Inside a stage the checkpoints of babble, reach, grasp and exp13 keep the work done, so an interrupt loses
+at most the trial in progress. `results.json` holds every figure of `report.md`; it depends only on the
+config and seed (timings and versions live in `stages.json`), so the same config gives the same file.
 """
 from __future__ import annotations
 

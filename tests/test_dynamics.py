@@ -113,7 +113,8 @@ def test_a_block_at_rest_on_the_table_stays_put_on_its_face(dynamic_config, lyin
     world = build_world(dynamic_config)
     scene = dynamic_config.scene
     half = (scene.block_size[0] if lying else scene.block_size[2]) / 2
-    pose = RigidTransform(RollPitchYaw(0.0, np.pi / 2 if lying else 0.0, 0.4), [0.8, -0.1, scene.table_top_z + half + 5e-4])
+    turn = RollPitchYaw(0.0, np.pi / 2 if lying else 0.0, 0.4)
+    pose = RigidTransform(turn, [0.8, -0.1, scene.table_top_z + half + 5e-4])  # 0.5 mm above the top
     simulator, context = start(world, block_poses={"red": pose})
     simulator.AdvanceTo(0.5)  # it settles onto the table
     settled = world.block_poses(context)["red"]

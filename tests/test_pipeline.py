@@ -49,7 +49,7 @@ def test_same_seed_same_results_and_unchanged_stages_are_skipped(tmp_path, caplo
     assert other["exp1"] != first["exp1"]
 
 
-def test_a_changed_model_file_changes_every_stages_fingerprint(tmp_path, monkeypatch):
+def test_a_changed_model_file_changes_the_stages_fingerprint(tmp_path, monkeypatch):
     """The world's physics is in its model files: a run made with other models must not be skipped."""
     import shutil
 
