@@ -116,6 +116,13 @@ class PerceptionSettings:
     object_hue_tolerance: float = 15.0  # an object's mask: novel pixels within this of its hue (shading shifts it)
     object_min_saturation: int = 30  # objects are coloured: black and grey pixels have no hue to match
     object_min_value: int = 20
+    # An object's whole silhouette (Exp 13): its mask grown within this many pixels over those standing at
+    # least this far (m) nearer than the empty scene seen from home
+    silhouette_margin_px: int = 10
+    silhouette_stand_off_m: float = 0.008
+    # Exp 13's check that the target is with the hand on the way home: an object held behind the hand shows
+    # only beside it, so the stored hand mask counts grown by this many pixels
+    past_hand_border_px: int = 4
 
 
 @dataclass
@@ -174,6 +181,9 @@ class Exp13Settings:
     # it costs `short_gripper_cost` px per px short when the start is chosen.
     gripper_vector_px: float = 10.0
     short_gripper_cost: float = 5.0
+    # Exp 10's best bin for the gripper vector against the target's major axis, C(g, o) ~ 0: the start is
+    # chosen among the configurations whose |C(g, o)| is under this, if there are any
+    across_cosine: float = 0.25
     # The wrist's roll w2 is chosen among this many values over its babbled range, by the finger line seen
     # at each; values within `roll_tolerance` of the best |cos(finger line, o)| count as level.
     roll_candidates: int = 36
@@ -285,6 +295,12 @@ class RunConfig:
         _check(len(p.palm_hue) == 2 and 0 <= p.palm_hue[0] <= p.palm_hue[1] <= 179,
                f"perception.palm_hue must be [low, high] within 0..179, not {p.palm_hue}")
         _check(p.hand_radius_factor > 0, "perception.hand_radius_factor must be positive")
+        _check(1 <= p.silhouette_margin_px <= 100,
+               f"perception.silhouette_margin_px must be within 1..100, not {p.silhouette_margin_px}")
+        _check(0 <= p.past_hand_border_px <= 20,
+               f"perception.past_hand_border_px must be within 0..20, not {p.past_hand_border_px}")
+        _check(0.0 < p.silhouette_stand_off_m <= 0.5,
+               f"perception.silhouette_stand_off_m must be within (0, 0.5] m, not {p.silhouette_stand_off_m}")
         b = self.babble
         _check(2 <= b.nodes <= 100000, f"babble.nodes must be within 2..100000, not {b.nodes}")
         _check(0.0 < b.sigma_fraction <= 1.0, f"babble.sigma_fraction must be within (0, 1], not {b.sigma_fraction}")
@@ -316,6 +332,7 @@ class RunConfig:
                "exp13.gripper_vector_px and exp13.short_gripper_cost must be >= 0")
         _check(e.servo_tolerance_px > 0 and 0 < e.servo_max_step <= 1.0,
                "exp13.servo_tolerance_px must be positive and exp13.servo_max_step within (0, 1] rad")
+        _check(0.0 < e.across_cosine <= 1.0, f"exp13.across_cosine must be within (0, 1], not {e.across_cosine}")
         _check(e.roll_candidates >= 2 and 0 <= e.roll_tolerance < 1,
                "exp13.roll_candidates must be at least 2 and exp13.roll_tolerance within [0, 1)")
         _check(len(e.lift_points_m) >= 1 and all(0 < h <= 0.3 for h in e.lift_points_m) and e.lift_iterations >= 1,

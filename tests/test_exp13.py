@@ -60,6 +60,19 @@ def test_the_servo_halves_a_step_that_would_lose_sight_of_the_palm():
     assert np.isfinite(observe(q)).all() and np.isfinite(residual)
 
 
+def test_a_blind_servo_steps_on_where_the_palm_is_lost_and_sees_it_again():
+    def observe(q):
+        return np.full(3, np.nan) if 0.4 < q[0] < 0.8 else palm_seen(q)
+    q0 = np.zeros(7)
+    goal = palm_seen(np.array([1.0, 0, 0, 0, 0, 0, 0]))  # beyond a region where the palm is unseen
+    jacobian = lambda q: central_difference_jacobian(q, palm_seen, 0.05)  # noqa: E731
+    stopped, stopped_residual, *_ = servo(q0, goal, observe, jacobian, 10, 0.5, 0.3, LOWER, UPPER)
+    q, residual, *_ = servo(q0, goal, observe, jacobian, 10, 0.5, 0.3, LOWER, UPPER, blind=True)
+    assert stopped[0] <= 0.4 and stopped_residual > 5.0  # without sight it stops before the unseen region
+    assert q[0] >= 0.8 and np.isfinite(observe(q)).all()  # blind, it crossed it and saw its palm again
+    assert residual < 0.5 and np.linalg.norm(palm_seen(q) - goal) == pytest.approx(residual)
+
+
 def test_the_servo_leaves_a_held_joint_where_it_is():
     q0 = np.full(7, 0.3)
     goal = palm_seen(q0 + np.array([0.3, -0.2, 0.3, 0.2, -0.3, 0.2, 0.0]))
@@ -222,9 +235,14 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
             assert len(a["return_target_seen"]) == len(a["return_nodes"])
             if a.get("carry_path"):  # a way home with the block in hand, kept for its replay
                 assert a["carry_path"][-1] == small_graph[0].home and len(a["carry"]) == len(config.exp13.lift_points_m)
-        if len(attempts) == 2:  # the retry starts where the first attempt left the block
+        for a in attempts:  # the target seen whole: its silhouette holds its colour mask's largest part
+            if a["objects"]:
+                assert a["objects"][0]["body_pixels"] >= 0.5 * a["objects"][0]["mask_pixels"]
+        if len(attempts) == 2:  # the retry starts where the first attempt left the block, from another start
             np.testing.assert_allclose(attempts[1]["placement"]["red"], attempts[0]["block_poses_after"]["red"][4:],
                                        atol=0.1)  # once it has come to rest
+            if "start_index" in attempts[0]["info"] and "start_index" in attempts[1]["info"]:
+                assert attempts[1]["info"]["start_index"] != attempts[0]["info"]["start_index"]
     # the roll chosen from the finger line seen, held at every waypoint of the approach
     rolled = [a for p in e["placements"] for a in p["attempts"] if a["info"].get("roll")]
     assert rolled

@@ -1,4 +1,5 @@
 """The agent's grasp learning on arrays (pps_drake/grasp.py): what each function of section 5 concludes."""
+import cv2
 import numpy as np
 import pytest
 
@@ -42,6 +43,19 @@ def test_return_intersections_match_a_per_node_check(small_graph):
         lo, hi = graph.hand_depth_range[int(n)]
         depth_meets = bool(lo <= ranges[k][1] and hi >= ranges[k][0])
         assert fast[k] == (mask_meets and depth_meets)
+
+
+def test_an_object_beside_the_hand_meets_it_only_within_the_border(small_graph):
+    """Exp 13: a block held behind the hand shows only beside the hand mask; grown by border_px it meets."""
+    graph, _, _ = small_graph
+    n = int(np.flatnonzero(graph.hand_masks.any(axis=1))[0])
+    hand = graph.hand_mask(n)
+    distance = cv2.distanceTransform((~hand).astype(np.uint8), cv2.DIST_L2, 5)  # px to the hand mask
+    beside, farther = (distance > 0) & (distance <= 3), distance > 8
+    depth = np.array([graph.hand_depth_range[n]] * 2)
+    assert not grasp.return_intersections(graph, [n, n], np.array([beside, farther]), depth).any()
+    assert grasp.return_intersections(graph, [n, n], np.array([beside, farther]), depth, 4).tolist() == [True, False]
+    assert not grasp.return_intersections(graph, [n], beside[None], depth[:1] + 5.0, 4)[0]  # depth still counts
 
 
 def test_cosines_are_discretised_to_the_nearest_level_and_tabulated():

@@ -14,9 +14,10 @@ from pps_drake.agent.perception import (
     pack_masks,
     perceive_hand,
     perceive_objects,
+    silhouette,
     unpack_masks,
 )
-from pps_drake.config import PerceptionSettings, SceneSettings
+from pps_drake.config import PerceptionSettings, SceneSettings, WorldConfig
 from pps_drake.experiments.placement import sample_unoccluded_placements
 from pps_drake.sim.camera import camera_intrinsics
 from pps_drake.sim.ground_truth import GroundTruth
@@ -117,6 +118,58 @@ def test_blocks_are_found_by_their_novel_colours(truth, model):
         scale = camera_intrinsics(config.camera)[0] / best.center[2]
         up = projected(truth, poses[color].translation(), [0.0, 0.0, 1.0], scale)
         assert angle_between_lines(best.major_axis_3d(scale), up) < 15.0
+
+
+def test_a_blocks_silhouette_holds_its_shaded_faces_and_centres_on_it(model):
+    """The colour mask holds only a block's lit faces; its silhouette in depth against the empty scene
+    (Exp 13) adds the faces in shade, so it matches the block's rendered label mask better, its centre lies
+    nearer the projection of the block's own centre, and its major axis is the upright block's vertical
+    where the camera sees a side. In the default world, whose camera sees the blocks' shaded sides."""
+    world = build_world(WorldConfig(scene=SceneSettings(blocks=["red"])))
+    truth = GroundTruth(WorldConfig())
+    empty = build_world(WorldConfig(scene=SceneSettings(blocks=[])))
+    background = np.array(empty.port("depth_image").Eval(empty.create_context()).data[:, :, 0])
+    label = visual_label(world, world.plant.GetBodyByName("red_block"))
+    colour_iou, body_iou, colour_error, body_error, colour_axis, body_axis = [], [], [], [], [], []
+    for seed in range(24):
+        poses = sample_unoccluded_placements(world, truth, np.random.default_rng(100 + seed))
+        context = world.create_context(block_poses=poses)
+        rgb = np.array(world.port("color_image").Eval(context).data[:, :, :3])
+        depth = np.array(world.port("depth_image").Eval(context).data[:, :, 0])
+        labels = np.array(world.port("label_image").Eval(context).data[:, :, 0])
+        target = perceive_objects(rgb, depth, model, PerceptionSettings(), background)[0]
+        colour_iou.append(iou(target.mask, labels == label))
+        body_iou.append(iou(target.body.mask, labels == label))
+        centre = truth.project(poses["red"].translation()[None])[0, :2]
+        colour_error.append(np.linalg.norm(target.center[:2] - centre))
+        body_error.append(np.linalg.norm(target.body.center[:2] - centre))
+        assert target.body.depth_range[0] <= target.body.center[2] <= target.body.depth_range[1]
+        scale = camera_intrinsics(world.config.camera)[0] / target.body.center[2]
+        up = projected(truth, poses["red"].translation(), [0.0, 0.0, 1.0], scale)
+        colour_axis.append(angle_between_lines(target.major_axis_3d(scale), up))
+        body_axis.append(angle_between_lines(target.body.major_axis_3d(scale), up))
+    assert min(body_iou) > 0.9 and np.mean(body_iou) > np.mean(colour_iou) + 0.05
+    # where the colour mask is whole the two agree; where it lacks a face the silhouette is far nearer
+    assert np.mean(body_error) < 0.8 * np.mean(colour_error) and max(body_error) < 0.5 * max(colour_error)
+    # seen from straight above, only the top face shows and no percept gives the vertical
+    assert np.mean(np.array(body_axis) < 12.0) >= 0.8 and np.mean(body_axis) < np.mean(colour_axis)
+    assert perceive_objects(rgb, depth, model, PerceptionSettings())[0].body is None  # no background known
+
+
+def test_a_silhouette_grows_only_over_what_stands_off_the_background_near_the_mask():
+    background = np.fromfunction(lambda v, u: 1.0 + 0.002 * v + 0.001 * u, (60, 80))  # a tilted table
+    depth = background.copy()
+    depth[20:30, 30:40] -= 0.05  # a box standing on it
+    depth[20:30, 55:60] -= 0.05  # another, beyond the margin
+    depth[0:10, 30:40] -= 0.05  # something near, but not touching it
+    mask = np.zeros(depth.shape, bool)
+    mask[20:25, 30:40] = True  # its lit face only
+    grown = silhouette(mask, depth, background, margin_px=12, stand_off_m=0.008)
+    box = np.zeros_like(mask)
+    box[20:30, 30:40] = True
+    assert np.array_equal(grown, box)
+    assert np.array_equal(silhouette(mask, background, background, 12, 0.008), mask)  # a patch lying flat
+    assert not silhouette(np.zeros_like(mask), depth, background, 12, 0.008).any()
 
 
 def test_the_hand_in_front_of_a_block_is_no_change_of_it_past_the_hand(truth, model):

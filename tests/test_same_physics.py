@@ -48,11 +48,21 @@ def graph_and_config(small_graph):
 
 # Record fields added since the golden records were made (Exp 13's); the physics they record is not older.
 ADDED_SINCE = {"block_poses_after", "stop_at_reflex", "watch_until", "past_own_hand"}
+OBJECT_KEYS_ADDED_SINCE = {"body_pixels", "body_center"}  # each object's silhouette (Exp 13)
+
+
+def as_golden(record: dict, golden: dict) -> dict:
+    """The record's fields that the golden one has, its objects without the keys added since."""
+    kept = {f: record[f] for f in golden if f in record}
+    if "objects" in kept:
+        kept["objects"] = [{k: v for k, v in o.items() if k not in OBJECT_KEYS_ADDED_SINCE} for o in kept["objects"]]
+    return kept
 
 
 def test_every_move_simulated_gives_the_golden_records_exactly(graph_and_config):
     now = golden_trials(*graph_and_config, "dynamic")
-    assert {key: {f: record[f] for f in GOLDEN[key] if f in record} for key, record in now.items()} == GOLDEN
+    assert all(set(o) >= OBJECT_KEYS_ADDED_SINCE for record in now.values() for o in record["objects"])
+    assert {key: as_golden(record, GOLDEN[key]) for key, record in now.items()} == GOLDEN
     assert all(set(record) - set(GOLDEN[key]) <= ADDED_SINCE for key, record in now.items())
 
 

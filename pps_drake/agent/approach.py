@@ -9,13 +9,21 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
   tolerance of the goal (`servo`), instead of one linear step;
 - axis: the approach along the gripper's own axis (Exp 10: cos(m, g) = 1), from a pre-grasp point
   before the target's centre, in a straight final motion into it (`approach_goals`);
+- across: the start chosen among the configurations whose gripper vector is perpendicular to the target's
+  major axis (Exp 10's other finding, C(g, o) ~ 0; Exp 11's criterion for n_f), so that the fingers close
+  across the block's middle instead of on its end;
 - avoid: a graph path home -> start that keeps off the nodes whose stored hand percept, and the edges whose
   swept-edge percept, Exp 4's property says meets the target (`bumping_nodes`, `bumping_edges`,
   `path_avoiding`);
 - grow: the pre-grasp configurations reached safely become new nodes for later attempts (`GrownNodes`);
-- retry: after a detected miss or bump the agent tries again from what it now sees (exp13.py);
+- retry: after a detected miss or bump the agent tries again from what it now sees, from a start it has
+  not tried at this placement (exp13.py);
 - roll: the wrist's roll w2 chosen so that the finger line it sees is perpendicular to the target's major
   axis (`level_roll`), the gripper plane that section 5.4.1 calls the most reliable, and held there;
+- silhouette: the target as its whole silhouette in depth (`perception.silhouette`), with the faces in
+  shade that the colour mask leaves out: its centre (the aim is the block's middle, not its lit face's),
+  its mask and depth range (the path keeps off the whole block) and its major axis (for the roll; the lit
+  top face alone is square and has none);
 - carry: once the hand closes on the block, it lifts it toward the camera (off the table, which lies beyond
   the block) and carries it home over nodes whose palm is at least that much nearer the camera than the
   block's centre (`carry_route`), instead of back down the way it came, where the block hanging below the
@@ -38,7 +46,7 @@ from pps_drake.agent.jacobian import scaled_centers
 from pps_drake.agent.perception import ranges_meet
 from pps_drake.agent.policies import Plan
 
-INGREDIENTS = ("servo", "axis", "avoid", "grow", "retry", "roll", "carry")
+INGREDIENTS = ("servo", "axis", "across", "avoid", "grow", "retry", "roll", "silhouette", "carry")
 ROLL = grasp.W2  # q^7 rolls the hand about the forearm, barely moving it in the image (section 5.4.1)
 # The camera looks down on the table from above it: off the table, toward the camera, along the line of
 # sight (depth falling, the image point kept) is up, within about 30 degrees (scaled (u, v, d)).
@@ -50,10 +58,12 @@ class Ingredients:
     """Which of Exp 13's ingredients are on (all, by default); the ablation switches one off at a time."""
     servo: bool = True
     axis: bool = True
+    across: bool = True
     avoid: bool = True
     grow: bool = True
     retry: bool = True
     roll: bool = True
+    silhouette: bool = True
     carry: bool = True
 
     def without(self, name: str) -> Ingredients:
@@ -153,23 +163,26 @@ def walk_back(predecessors: np.ndarray, home: int, goal: int) -> list[int]:
 def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.ndarray],
           jacobian: Callable[[np.ndarray], np.ndarray], iterations: int, tolerance: float, max_step: float,
           lower: np.ndarray, upper: np.ndarray, reuse: np.ndarray | None = None,
-          hold: tuple[int, ...] = ()) -> tuple[np.ndarray, float, int, np.ndarray | None]:
+          hold: tuple[int, ...] = (), blind: bool = False) -> tuple[np.ndarray, float, int, np.ndarray | None]:
     """Eq. 13 closed: q <- q + (goal - c^p(q)) J-hat(q)^+, perceiving the palm after each step, until it
     is within `tolerance` of the goal or `iterations` steps are made. A step that would lose sight of the
-    palm is halved (at most three times). `reuse`: a Jacobian to start with instead of probing one;
-    `hold`: joints the steps leave where they are (their rows of J-hat taken as zero).
+    palm is halved (at most three times); if the palm is still unseen, the servo stops there, or with
+    `blind` takes the whole step without sight, the palm predicted by the last J-hat (eq. 13 open loop, as
+    the paper's agent always moves) until it is seen again. `reuse`: a Jacobian to start with instead of
+    probing one; `hold`: joints the steps leave where they are (their rows of J-hat taken as zero).
 
-    Returns (q, the palm's remaining distance to the goal, the steps made, the last Jacobian)."""
+    Returns (q, the palm's remaining distance to the goal (predicted, if unseen), the steps made, the last
+    Jacobian)."""
     q = np.asarray(q, float)
     current = observe(q)
-    jac = reuse
+    jac, seen = reuse, True
     for step in range(iterations):
         if not np.isfinite(current).all():
             return q, float("inf"), step, jac
         error = np.asarray(goal, float) - current
         if np.linalg.norm(error) < tolerance:
             return q, float(np.linalg.norm(error)), step, jac
-        if jac is None or step > 0:
+        if jac is None or (step > 0 and seen):
             jac = jacobian(q)
         if jac is None or not np.isfinite(jac).all():
             return q, float(np.linalg.norm(error)), step, None
@@ -180,15 +193,17 @@ def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.nd
         norm = np.linalg.norm(dq)
         if norm > max_step:
             dq *= max_step / norm
-        for _ in range(4):
-            candidate = np.clip(q + dq, lower, upper)
-            seen = observe(candidate)
-            if np.isfinite(seen).all():
+        for halving in range(4):
+            candidate = np.clip(q + dq * 0.5 ** halving, lower, upper)
+            palm, seen = observe(candidate), True
+            if np.isfinite(palm).all():
                 break
-            dq = dq / 2
         else:
-            return q, float(np.linalg.norm(error)), step, jac
-        q, current = candidate, seen
+            if not blind:
+                return q, float(np.linalg.norm(error)), step, jac
+            candidate = np.clip(q + dq, lower, upper)
+            palm, seen = current + (candidate - q) @ jac, False
+        q, current = candidate, palm
     return q, float(np.linalg.norm(np.asarray(goal, float) - current)), iterations, jac
 
 
@@ -268,14 +283,15 @@ class Exp13Planner:
 
     `jacobians` gives the agent's palm percepts after its own moves (`observe`) and the small-move
     Jacobian at any configuration (`probe`); `prop` is Exp 4's chosen property; `grown` the nodes grown
-    by earlier attempts."""
+    by earlier attempts; `tried` the starts (indices into the graph's nodes, then the grown nodes) of earlier
+    attempts at the same placement, not chosen again while another will do."""
 
     def __init__(self, jacobians, prop: dict, settings, ingredients: Ingredients, grown: GrownNodes,
-                 drop_percent: float, target_color: str):
+                 drop_percent: float, target_color: str, tried: tuple = ()):
         self.jacobians, self.graph, self.prop = jacobians, jacobians.graph, prop
         self.settings, self.ingredients, self.drop_percent = settings, ingredients, drop_percent
         self.grown = grown if ingredients.grow else GrownNodes()
-        self.target_color = target_color
+        self.target_color, self.tried = target_color, [int(k) for k in tried]
         self.scale = jacobians.scale
         self.palm = scaled_centers(self.graph.palm_center, self.scale)
         self.directions = gripper_directions(self.graph, self.scale)
@@ -290,7 +306,7 @@ class Exp13Planner:
         graph, s, use = self.graph, self.settings, self.ingredients
         if not objects:
             return self.stay_home("no target seen")
-        target = objects[0]
+        target = objects[0].body if use.silhouette and objects[0].body is not None else objects[0]
         centre = scaled_centers(target.center, self.scale)
         offsets = np.asarray(s.approach_points_m if use.axis else [0.0], float) * self.scale
         avoid = (bumping_nodes(graph, target.mask, target.depth_range, self.prop) if use.avoid
@@ -305,6 +321,14 @@ class Exp13Planner:
         usable[: graph.n_nodes] &= np.isfinite(distance) & ~avoid
         if not usable.any():
             return self.stay_home("no node to start from")
+        axis = target.major_axis_3d(self.scale)
+        cosines = np.abs(directions @ axis) if np.isfinite(axis).all() else np.full(len(directions), np.nan)
+        if use.across and (usable & (cosines < s.across_cosine)).any():
+            usable &= cosines < s.across_cosine
+        untried = usable.copy()
+        untried[[k for k in self.tried if k < len(untried)]] = False
+        if untried.any():
+            usable = untried
         # A short gripper vector (the hand seen end-on) gives an unreliable axis: such a start pays for it.
         lengths = np.concatenate([self.lengths, np.reshape(self.grown.length, -1)])
         cost = (np.linalg.norm(palms - (centre[None] - offsets[0] * directions), axis=1)
@@ -323,7 +347,7 @@ class Exp13Planner:
         w2, roll_cosine = None, None
         if use.roll:
             candidates = np.linspace(lower[ROLL], upper[ROLL], s.roll_candidates)
-            w2, roll_cosine = level_roll(q, target.major_axis_3d(self.scale), self.jacobians.finger_line,
+            w2, roll_cosine = level_roll(q, axis, self.jacobians.finger_line,
                                          candidates, s.roll_tolerance)
             if w2 is not None:
                 q = np.r_[q[:ROLL], w2, q[ROLL + 1:]]
@@ -333,7 +357,7 @@ class Exp13Planner:
             iterations = (s.servo_iterations if k == 0 else 2) if use.servo else 1
             q, residual, made, jac = servo(q, goal, self.jacobians.observe, self.jacobians.probe, iterations,
                                            s.servo_tolerance_px, s.servo_max_step, lower, upper,
-                                           reuse=None if k == 0 else jac, hold=hold)
+                                           reuse=None if k == 0 else jac, hold=hold, blind=use.servo)
             extra.append(q.copy())
             residuals.append(residual)
             steps.append(made)
@@ -351,8 +375,9 @@ class Exp13Planner:
         before_final = len(path) - 1 + len(prefix)
         watched = before_final + 1 if use.axis else before_final
         info = {"policy": "exp13: along the gripper axis" if use.axis else "exp13: to the target's centre",
-                "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]),
+                "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]), "start_index": start,
                 "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()),
+                "approach_cosine": None if np.isnan(cosines[start]) else float(cosines[start]),
                 "servo_residual_px": [float(r) for r in residuals],
                 "servo_steps": steps, "grown_nodes": len(self.grown),
                 "roll": None if w2 is None else {"w2": w2, "cosine": roll_cosine}, "lift": lift,

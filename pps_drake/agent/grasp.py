@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from itertools import combinations
 
+import cv2
 import numpy as np
 
 from pps_drake.agent.graph import PPSGraph
@@ -37,16 +38,21 @@ def reflex_activated(measured: np.ndarray, commanded: np.ndarray, drop_percent: 
 
 
 def return_intersections(graph: PPSGraph, nodes: list[int], target_masks: np.ndarray,
-                         target_depth_ranges: np.ndarray) -> np.ndarray:
+                         target_depth_ranges: np.ndarray, border_px: int = 0) -> np.ndarray:
     """For each node of the return to home: do its stored hand mask h_i and depth range D(h_i) meet the
     target's mask and depth range perceived there? (section 5.1.1; the full hand, since closed fingers
-    may hide the part of the object in the palm)."""
+    may hide the part of the object in the palm). With `border_px` (Exp 13, which judges past its own
+    hand), h_i grown by that many pixels: an object held behind the hand shows only beside it."""
     nodes = np.asarray(nodes, int)
     if len(nodes) == 0:
         return np.zeros(0, bool)
     masks = np.asarray(target_masks, bool).reshape(len(nodes), -1)
-    packed = np.packbits(masks, axis=1)
-    meets_mask = np.bitwise_and(graph.hand_masks[nodes], packed).any(axis=1)
+    hands = graph.hand_masks[nodes]
+    if border_px > 0:
+        kernel = np.ones((2 * border_px + 1,) * 2, np.uint8)
+        grown = [cv2.dilate(graph.hand_mask(n).astype(np.uint8), kernel).astype(bool) for n in nodes]
+        hands = np.packbits(np.reshape(grown, (len(nodes), -1)), axis=1)
+    meets_mask = np.bitwise_and(hands, np.packbits(masks, axis=1)).any(axis=1)
     meets_depth = ranges_meet(graph.hand_depth_range[nodes], np.asarray(target_depth_ranges, float).reshape(len(nodes), 2))
     return meets_mask & meets_depth
 

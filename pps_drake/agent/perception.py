@@ -13,7 +13,9 @@ From images only (never the label image, never ground truth). Paper section 4.1.
 - The finger line: the direction in which the fingers open and close, from the self pixels flanking the
   palm (Exp 13, beyond the paper; `finger_line`).
 - Objects (blocks): pixels of colours that the background never showed, which are not self; one mask per
-  colour cluster, with its depth range, centre, major axis and the spread of its pixels in (u, v, d).
+  colour cluster, with its depth range, centre, major axis and the spread of its pixels in (u, v, d). Its
+  whole silhouette (Exp 13, beyond the paper; `silhouette`) adds the faces in shade, which have no hue to
+  match but stand off the background in depth.
 """
 from dataclasses import dataclass, field
 
@@ -224,6 +226,8 @@ class ObjectPercept:
     hue: float  # mean OpenCV hue, to recognise the object again
     # covariance of (u, v, d) over the mask's largest component, depth in metres
     spread: np.ndarray = field(default_factory=lambda: np.full((3, 3), np.nan))
+    # the percept of its whole silhouette (`silhouette`): the object as far as depth shows it
+    body: "ObjectPercept | None" = None
 
     def major_axis_3d(self, depth_scale: float) -> np.ndarray:
         """The major axis o in (u, v, d * depth_scale), from the pixels' spread (nan if unknown)."""
@@ -234,15 +238,41 @@ class ObjectPercept:
         return np.linalg.eigh(spread)[1][:, -1]
 
 
-def object_percept(mask: np.ndarray, depth: np.ndarray, hue: float) -> ObjectPercept:
+def silhouette(mask: np.ndarray, depth: np.ndarray, background_depth: np.ndarray, margin_px: int,
+               stand_off_m: float) -> np.ndarray:
+    """The object's whole silhouette: its mask's largest component grown, within `margin_px`, over the
+    connected pixels that stand at least `stand_off_m` nearer than `background_depth` (the agent's own view
+    of the empty scene from the same place). Its faces in shade are dark, with no hue to match and the
+    colours of the agent's own dark body, so the colour mask holds only its lit faces, whose centre lies off
+    the object's own by up to a block's width; in depth the shaded faces stand off as the lit ones do, and
+    the agent's own body, where it was, does not. Returns the mask with the grown pixels added."""
+    core = largest_component(mask)
+    if not core.any():
+        return mask.copy()
+    within = cv2.dilate(core.astype(np.uint8), np.ones((2 * margin_px + 1,) * 2, np.uint8)).astype(bool)
+    with np.errstate(invalid="ignore"):
+        standing = (depth < np.asarray(background_depth, float) - stand_off_m) & within | core
+    _, labels = cv2.connectedComponents(standing.astype(np.uint8), connectivity=8)
+    return mask | np.isin(labels, np.unique(labels[core]))
+
+
+def object_percept(mask: np.ndarray, depth: np.ndarray, hue: float, settings: PerceptionSettings,
+                   background_depth: np.ndarray | None = None) -> ObjectPercept:
+    """An object's percept from its colour mask; with `background_depth`, the percept of its whole
+    silhouette as its `body`."""
     points = pixel_points(largest_component(mask), depth)  # stray pixels of the hue would swamp the spread
     spread = np.cov(points.T) if len(points) >= 3 else np.full((3, 3), np.nan)
-    return ObjectPercept(mask, depth_range(mask, depth), center(mask, depth), major_axis(mask), hue, spread)
+    percept = ObjectPercept(mask, depth_range(mask, depth), center(mask, depth), major_axis(mask), hue, spread)
+    if background_depth is not None:
+        whole = silhouette(mask, depth, background_depth, settings.silhouette_margin_px, settings.silhouette_stand_off_m)
+        percept.body = object_percept(whole, depth, hue, settings)
+    return percept
 
 
-def perceive_objects(rgb: np.ndarray, depth: np.ndarray, model: SelfColorModel,
-                     settings: PerceptionSettings) -> list[ObjectPercept]:
-    """Objects of novel colours: one per hue cluster of the novel, non-self pixels, largest first."""
+def perceive_objects(rgb: np.ndarray, depth: np.ndarray, model: SelfColorModel, settings: PerceptionSettings,
+                     background_depth: np.ndarray | None = None) -> list[ObjectPercept]:
+    """Objects of novel colours: one per hue cluster of the novel, non-self pixels, largest first. With
+    `background_depth` (the empty scene's depth from the same view), each with its whole silhouette."""
     hsv = to_hsv(rgb)
     novel = model.novel_mask(rgb, settings.object_min_saturation, settings.object_min_value)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(novel.astype(np.uint8), connectivity=8)
@@ -262,7 +292,8 @@ def perceive_objects(rgb: np.ndarray, depth: np.ndarray, model: SelfColorModel,
             groups.append((hue, component))
     # Each object's mask is its hue's mask, as it will be tracked (`object_mask_by_hue`), so that an
     # unchanged object keeps IOU 1 with itself.
-    objects = [object_percept(object_mask_by_hue(rgb, model, h, settings), depth, h) for h, _ in groups]
+    objects = [object_percept(object_mask_by_hue(rgb, model, h, settings), depth, h, settings, background_depth)
+               for h, _ in groups]
     return sorted(objects, key=lambda o: -np.count_nonzero(o.mask))
 
 

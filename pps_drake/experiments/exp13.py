@@ -148,8 +148,9 @@ class Exp13Experiment:
             retries = []
             jobs, grown_so_far = [], grown.to_dict()
             for i, poses in batch:
+                tried = tuple(a["info"]["start_index"] for a in attempts[i] if "start_index" in a["info"])
                 policy = Exp13Choice(self.prop, s, ingredients, grown_so_far, self.config.grasp.reflex_drop_percent,
-                                     self.color)
+                                     self.color, tried)
                 key = f"{name}/{i}/attempt{len(attempts[i])}"
                 jobs.append(TrialJob(key, evaluation_placement_key(self.config.seed, i), (self.color,), True, policy,
                                      APERTURE, start_poses=poses, rest_s=REST_S if poses else 0.0, timed=True,

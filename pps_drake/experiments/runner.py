@@ -61,18 +61,21 @@ class Exp11Choice:
 
 @dataclass(frozen=True)
 class Exp13Choice:
-    """Exp 13's planner with the ingredients on, Exp 4's property, and the nodes grown so far."""
+    """Exp 13's planner with the ingredients on, Exp 4's property, the nodes grown so far, and the starts
+    (`Exp13Planner.choose`'s info["start_index"]) its earlier attempts at this placement tried."""
     prop: dict
     settings: object  # Exp13Settings
     ingredients: object  # approach.Ingredients
     grown: dict
     drop_percent: float
     target_color: str
+    tried: tuple = ()
 
     def build(self, runner: TrialRunner) -> Callable:
         from pps_drake.agent.approach import Exp13Planner, GrownNodes
         return Exp13Planner(runner.jacobians(), self.prop, self.settings, self.ingredients,
-                            GrownNodes.from_dict(self.grown), self.drop_percent, self.target_color).choose
+                            GrownNodes.from_dict(self.grown), self.drop_percent, self.target_color,
+                            self.tried).choose
 
 
 @dataclass(frozen=True)

@@ -115,7 +115,7 @@ class TrialWorld:
         self.context.SetTime(0.0)
         self.simulator.Initialize()
         start = self._go(home_q, aperture, may_be_kinematic=False)  # simulated: the blocks settle as placed
-        objects = perceive_objects(start.rgb, start.depth, graph.self_model, self.perception)
+        objects = perceive_objects(start.rgb, start.depth, graph.self_model, self.perception, graph.home_depth)
         hues = [o.hue for o in objects]
         initial = [o.mask for o in objects]
         plan = plan_of(graph, choose(objects))
@@ -168,7 +168,8 @@ class TrialWorld:
             masks = np.array([object_mask_by_hue(p.rgb, graph.self_model, hues[0], self.perception)
                               for _, p, _ in way_home])
             ranges = np.array([depth_range(m, p.depth) for m, (_, p, _) in zip(masks, way_home)])
-            meets = return_intersections(graph, record.return_nodes, masks, ranges) if len(way_home) else []
+            border = self.perception.past_hand_border_px if plan.past_own_hand else 0
+            meets = return_intersections(graph, record.return_nodes, masks, ranges, border) if len(way_home) else []
             record.return_hand_meets = [bool(v) for v in meets]
             record.return_held_truth = [h for _, _, h in way_home]
             if plan.past_own_hand:  # Exp 13: where its own hand hides the target, the check says nothing
@@ -212,6 +213,9 @@ class TrialWorld:
             object_hues=[o.hue for o in objects], ious=ious,
             object_masks=[pack_masks(o.mask[None])[0].tolist() for o in objects],
             objects=[{"mask_pixels": int(o.mask.sum()), "depth_range": o.depth_range.tolist(),
-                      "center": o.center.tolist(), "axis": o.axis.tolist()} for o in objects],
+                      "center": o.center.tolist(), "axis": o.axis.tolist(),
+                      **({} if o.body is None else {"body_pixels": int(o.body.mask.sum()),
+                                                    "body_center": o.body.center.tolist()})}
+                     for o in objects],
             ground_truth=truth, sim_time=self.context.get_time(),
             block_poses_after={c: [*X.rotation().ToQuaternion().wxyz(), *X.translation()] for c, X in after.items()})

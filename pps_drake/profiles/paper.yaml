@@ -51,6 +51,9 @@ perception:
   object_hue_tolerance: 15.0
   object_min_saturation: 30
   object_min_value: 20
+  silhouette_margin_px: 10
+  silhouette_stand_off_m: 0.008
+  past_hand_border_px: 4
 babble:
   nodes: 3000
   sigma_fraction: 0.1
@@ -83,6 +86,7 @@ exp13:
   servo_max_step: 0.3
   gripper_vector_px: 10.0
   short_gripper_cost: 5.0
+  across_cosine: 0.25
   roll_candidates: 36
   roll_tolerance: 0.05
   lift_points_m: [0.05, 0.1]

@@ -82,12 +82,14 @@ def exp13_section(e: dict) -> list[str]:
     def rate(value: float) -> str:
         return rate_cell(value, n)
     lines = ["## Experiment 13, beyond the paper: the approach along the gripper axis", "",
-             "Not in the paper: the agent servos its palm (eq. 13, repeated on its own percepts) to a pre-grasp "
-             "point on its gripper axis, moves along that axis into the block (Exp 10's criterion), rolls its "
-             "wrist so that the finger line it sees is perpendicular to the block's axis (section 5.4.1), keeps "
-             "its path off the nodes and swept edges Exp 4 says meet the block, carries a grasped block home "
-             "lifted toward the camera over high nodes, grows nodes where it reached safely, and tries again "
-             f"after a detected miss or bump. {n} placements (those of Exps 3-12), 95 % Wilson intervals.", "",
+             "Not in the paper: the agent sees the block as its whole silhouette in depth (its shaded faces "
+             "too), starts from a configuration whose gripper vector is perpendicular to the block's axis and "
+             "servos its palm (eq. 13, repeated on its own percepts) to a pre-grasp point on its gripper axis, "
+             "moves along that axis into the block (Exp 10's criteria), rolls its wrist so that the finger line "
+             "it sees is perpendicular to the block's axis (section 5.4.1), keeps its path off the nodes and "
+             "swept edges Exp 4 says meet the block, carries a grasped block home lifted toward the camera over "
+             "high nodes, grows nodes where it reached safely, and tries again after a detected miss or bump. "
+             f"{n} placements (those of Exps 3-12), 95 % Wilson intervals.", "",
              "Reach counts a placement's attempts (any one); the outcomes are each placement's last attempt's.", "",
              "| | agent [95 % CI] | ground truth |", "| --- | --- | --- |",
              f"| reach l (sensed at the end of the approach) | {rate(e['reach']['l'])} | |",
