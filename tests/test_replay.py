@@ -1,6 +1,8 @@
 """replay: a saved trial run again in Meshcat, saved as standalone HTML, opened in headless Chromium."""
 import json
+import os
 import shutil
+import signal
 import subprocess
 
 import numpy as np
@@ -14,15 +16,36 @@ from pps_drake.experiments.trial_world import TrialWorld
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
-def screenshot(html, png, profile_dir) -> np.ndarray:
-    """Headless Chromium with software WebGL (no GPU here), flags as this machine needs them."""
+def screenshot(html, png, profile_dir, attempts=3, timeout_s=60) -> np.ndarray:
+    """Headless Chromium with software WebGL (no GPU here), flags as this machine needs them.
+
+    Chromium's `--virtual-time-budget` now and then never expires, or the browser writes the file and does not
+    exit (known upstream hangs; one stopped CI for 120 s). So a hung browser and its children are killed, a file it
+    wrote counts, and otherwise it is tried again with a fresh profile.
+    """
     import cv2
-    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                    f"--user-data-dir={profile_dir}", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-                    "--window-size=800,600", "--virtual-time-budget=8000", f"--screenshot={png}",
-                    f"file://{html}"], check=True, capture_output=True, timeout=120)
-    return cv2.imread(str(png)).astype(float)
+    errors = []
+    for attempt in range(attempts):
+        png.unlink(missing_ok=True)
+        log = png.with_suffix(f".{attempt}.log")
+        with log.open("wb") as out:
+            browser = subprocess.Popen(
+                [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 f"--user-data-dir={profile_dir}-{attempt}", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+                 "--window-size=800,600", "--virtual-time-budget=8000", f"--screenshot={png}", f"file://{html}"],
+                stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+            try:
+                status = f"exit code {browser.wait(timeout=timeout_s)}"
+            except subprocess.TimeoutExpired:
+                os.killpg(browser.pid, signal.SIGKILL)
+                browser.wait()
+                status = f"hung for {timeout_s} s"
+        image = cv2.imread(str(png)) if png.exists() else None
+        if image is not None:
+            return image.astype(float)
+        errors.append(f"try {attempt + 1}: {status}, no screenshot; last output: {log.read_text(errors='replace')[-300:]!r}")
+    pytest.fail(f"headless Chromium never wrote a screenshot of {html.name}:\n" + "\n".join(errors))
 
 
 @pytest.fixture(scope="module")
