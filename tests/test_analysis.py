@@ -77,6 +77,19 @@ def test_central_differences_recover_a_linear_map_and_are_second_order():
     assert error[0.02] == pytest.approx(error[0.04] / 4, rel=1e-6)
 
 
+def test_a_joint_seen_on_one_side_only_gets_the_one_sided_difference():
+    from pps_drake.agent.jacobian import central_difference_jacobian
+    J = np.random.default_rng(4).normal(0, 20, (7, 3))
+
+    def observe(q):  # the palm lost beyond q0 = 0.02 and wherever q1 moves at all
+        return np.full(3, np.nan) if q[0] > 0.02 or abs(q[1]) > 1e-9 else q @ J
+    central = central_difference_jacobian(np.zeros(7), observe, 0.05)
+    rows = central_difference_jacobian(np.zeros(7), observe, 0.05, one_sided=True)
+    assert np.isnan(central[:2]).all() and np.allclose(central[2:], J[2:])
+    assert np.allclose(rows[0], J[0])  # the backward difference, against the palm seen at q
+    assert np.isnan(rows[1]).all() and np.allclose(rows[2:], J[2:])  # both sides lost: still unknown
+
+
 def test_small_moves_beat_the_paper_estimator(small_graph, truth):
     from pps_drake.agent import reach
     from pps_drake.analysis.jacobians import jacobian_study

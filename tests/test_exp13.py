@@ -19,6 +19,7 @@ from pps_drake.agent.approach import (
     servo,
     walk_back,
 )
+from pps_drake.agent.grasp import seen_at_home
 from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
 from pps_drake.agent.policies import replay_plan
 from pps_drake.config import Exp13Settings, ReachSettings, dump_config
@@ -43,7 +44,7 @@ def test_the_servo_closes_the_loop_where_one_linear_step_falls_short():
     q0 = np.full(7, 0.3)
     goal = palm_seen(q0 + np.array([0.5, -0.4, 0.3, 0.2, -0.3, 0.4, 0.1]))
     jacobian = lambda q: central_difference_jacobian(q, palm_seen, 0.05)  # noqa: E731
-    q, residual, steps, _ = servo(q0, goal, palm_seen, jacobian, 8, 0.5, 1.0, LOWER, UPPER)
+    q, residual, steps, *_ = servo(q0, goal, palm_seen, jacobian, 8, 0.5, 1.0, LOWER, UPPER)
     _, one_step, *_ = servo(q0, goal, palm_seen, jacobian, 1, 0.5, 1.0, LOWER, UPPER)
     assert residual < 0.5 and np.linalg.norm(palm_seen(q) - goal) == pytest.approx(residual)
     assert 1 < steps <= 8
@@ -70,6 +71,34 @@ def test_a_blind_servo_steps_on_where_the_palm_is_lost_and_sees_it_again():
     q, residual, *_ = servo(q0, goal, observe, jacobian, 10, 0.5, 0.3, LOWER, UPPER, blind=True)
     assert stopped[0] <= 0.4 and stopped_residual > 5.0  # without sight it stops before the unseen region
     assert q[0] >= 0.8 and np.isfinite(observe(q)).all()  # blind, it crossed it and saw its palm again
+    assert residual < 0.5 and np.linalg.norm(palm_seen(q) - goal) == pytest.approx(residual)
+
+
+def test_a_blind_approach_goes_on_to_its_next_goal_from_the_predicted_palm():
+    def observe(q):
+        return np.full(3, np.nan) if q[0] > 0.4 else palm_seen(q)
+    jacobian = lambda q: central_difference_jacobian(q, palm_seen, 0.05)  # noqa: E731
+    goals = [palm_seen(np.array([x, 0, 0, 0, 0, 0, 0])) for x in (0.6, 0.8)]  # both where the palm is unseen
+    q, residual, _, jac, palm = servo(np.zeros(7), goals[0], observe, jacobian, 10, 0.5, 0.3, LOWER, UPPER, blind=True)
+    assert q[0] > 0.4 and residual < 0.5 and np.linalg.norm(palm - goals[0]) == pytest.approx(residual)
+    lost, lost_residual, lost_steps, *_ = servo(q, goals[1], observe, jacobian, 4, 0.5, 0.3, LOWER, UPPER,
+                                                reuse=jac, blind=True)
+    assert lost_steps == 0 and lost_residual == np.inf  # unseen at q and nothing predicted: no step
+    q, residual, steps, *_ = servo(q, goals[1], observe, jacobian, 4, 0.5, 0.3, LOWER, UPPER,
+                                   reuse=jac, blind=True, palm=palm)
+    assert steps > 0 and np.linalg.norm(palm_seen(q) - goals[1]) < 2.0  # open loop on the prediction
+
+
+def test_the_servo_keeps_its_last_jacobian_where_a_new_one_cannot_be_probed():
+    q0 = np.full(7, 0.3)
+    goal = palm_seen(q0 + np.array([0.3, -0.2, 0.3, 0.2, -0.3, 0.2, 0.1]))
+    probes = []
+
+    def jacobian(q):  # only the first probe sees the palm on its moves
+        probes.append(q)
+        return central_difference_jacobian(q, palm_seen, 0.05) if len(probes) == 1 else None
+    q, residual, steps, jac, _ = servo(q0, goal, palm_seen, jacobian, 12, 0.5, 0.2, LOWER, UPPER)
+    assert len(probes) > 1 and steps > 1 and jac is not None  # it probed again, failed, and stepped on
     assert residual < 0.5 and np.linalg.norm(palm_seen(q) - goal) == pytest.approx(residual)
 
 
@@ -190,6 +219,29 @@ def test_a_target_its_own_hand_hides_on_the_way_home_is_no_evidence_of_a_lost_gr
     assert score(hidden, 0.6, 20.0, "red")["agent"] == "grasp"
     lost = {**record, "return_hand_meets": [True, False, False], "return_target_seen": [True, False, True]}
     assert score(lost, 0.6, 20.0, "red")["agent"] == "weak_grasp"  # seen away from the hand at home
+
+
+def test_where_the_hand_is_out_of_view_at_home_a_target_seen_there_lies_where_it_fell(small_graph):
+    meets, known = np.array([True, True, False]), np.array([True, True, False])
+    held, counted = seen_at_home(meets, known, [True, True, False], [True, True, True])
+    assert list(held) == [True, True, False] and list(counted) == [True, True, True]  # home counts: not held
+    for stored, seen in (([True] * 3, [True] * 3), ([True, True, False], [True, True, False])):
+        held, counted = seen_at_home(meets, known, stored, seen)  # the hand seen at home, or the target not
+        assert list(held) == list(meets) and list(counted) == list(known)
+    graph = small_graph[0]
+    stored = np.isfinite(graph.hand_depth_range).all(axis=1)
+    out_of_view = int(np.flatnonzero(~stored)[0])  # a node whose hand was out of view, standing for home
+    record = {"apertures": [100.0, 100.0, 40.0, 40.0], "commanded_aperture": 100.0, "ious": [0.1],
+              "return_nodes": [*map(int, np.flatnonzero(stored)[:2]), out_of_view],
+              "return_hand_meets": [True, True, False], "return_target_seen": [True, True, True],
+              "reflex_active_truth": True, "return_held_truth": [True, True, False],
+              "ground_truth": {"red": {"robot_contact": True, "moved": True}}}
+    verdict = score(record, 0.6, 20.0, "red", graph)
+    assert verdict["agent"] == verdict["truth"] == "weak_grasp"  # dropped on the last move: seen at home
+    held = {**record, "return_target_seen": [True, True, False], "return_held_truth": [True] * 3}
+    assert score(held, 0.6, 20.0, "red", graph)["agent"] == "grasp"  # held: out of view with the hand
+    del record["return_target_seen"]
+    assert score(record, 0.6, 20.0, "red", graph)["agent"] == "grasp"  # Exps 8-12 judge as the paper does
 
 
 def test_each_ingredient_can_be_switched_off_alone():

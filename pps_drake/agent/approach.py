@@ -163,29 +163,38 @@ def walk_back(predecessors: np.ndarray, home: int, goal: int) -> list[int]:
 def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.ndarray],
           jacobian: Callable[[np.ndarray], np.ndarray], iterations: int, tolerance: float, max_step: float,
           lower: np.ndarray, upper: np.ndarray, reuse: np.ndarray | None = None,
-          hold: tuple[int, ...] = (), blind: bool = False) -> tuple[np.ndarray, float, int, np.ndarray | None]:
+          hold: tuple[int, ...] = (), blind: bool = False,
+          palm: np.ndarray | None = None) -> tuple[np.ndarray, float, int, np.ndarray | None, np.ndarray]:
     """Eq. 13 closed: q <- q + (goal - c^p(q)) J-hat(q)^+, perceiving the palm after each step, until it
     is within `tolerance` of the goal or `iterations` steps are made. A step that would lose sight of the
     palm is halved (at most three times); if the palm is still unseen, the servo stops there, or with
     `blind` takes the whole step without sight, the palm predicted by the last J-hat (eq. 13 open loop, as
-    the paper's agent always moves) until it is seen again. `reuse`: a Jacobian to start with instead of
-    probing one; `hold`: joints the steps leave where they are (their rows of J-hat taken as zero).
+    the paper's agent always moves) until it is seen again. Where J-hat cannot be probed again (its moves
+    lose the palm), the last one is kept. `reuse`: a Jacobian to start with instead of probing one; `hold`:
+    joints the steps leave where they are (their rows of J-hat taken as zero); `palm`: with `blind`, where
+    the palm is if it is unseen at q (the prediction an earlier servo left), so that a blind approach
+    goes on to its next goal.
 
     Returns (q, the palm's remaining distance to the goal (predicted, if unseen), the steps made, the last
-    Jacobian)."""
+    Jacobian, the palm seen or predicted at q)."""
     q = np.asarray(q, float)
-    current = observe(q)
-    jac, seen = reuse, True
+    current, seen = np.asarray(observe(q), float), True
+    if blind and palm is not None and not np.isfinite(current).all():
+        current, seen = np.asarray(palm, float), False
+    jac = reuse
     for step in range(iterations):
         if not np.isfinite(current).all():
-            return q, float("inf"), step, jac
+            return q, float("inf"), step, jac, current
         error = np.asarray(goal, float) - current
         if np.linalg.norm(error) < tolerance:
-            return q, float(np.linalg.norm(error)), step, jac
+            return q, float(np.linalg.norm(error)), step, jac, current
         if jac is None or (step > 0 and seen):
-            jac = jacobian(q)
+            fresh = jacobian(q)
+            if fresh is not None and np.isfinite(fresh).all():
+                jac = fresh
+            # else the last J-hat serves (the palm is still seen here: the loop stays closed)
         if jac is None or not np.isfinite(jac).all():
-            return q, float(np.linalg.norm(error)), step, None
+            return q, float(np.linalg.norm(error)), step, None, current
         if hold:
             jac = jac.copy()
             jac[list(hold)] = 0.0
@@ -195,16 +204,16 @@ def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.nd
             dq *= max_step / norm
         for halving in range(4):
             candidate = np.clip(q + dq * 0.5 ** halving, lower, upper)
-            palm, seen = observe(candidate), True
-            if np.isfinite(palm).all():
+            seen_there, seen = observe(candidate), True
+            if np.isfinite(seen_there).all():
                 break
         else:
             if not blind:
-                return q, float(np.linalg.norm(error)), step, jac
+                return q, float(np.linalg.norm(error)), step, jac, current
             candidate = np.clip(q + dq, lower, upper)
-            palm, seen = current + (candidate - q) @ jac, False
-        q, current = candidate, palm
-    return q, float(np.linalg.norm(np.asarray(goal, float) - current)), iterations, jac
+            seen_there, seen = current + (candidate - q) @ jac, False
+        q, current = candidate, np.asarray(seen_there, float)
+    return q, float(np.linalg.norm(np.asarray(goal, float) - current)), iterations, jac, current
 
 
 def level_roll(q: np.ndarray, object_axis: np.ndarray, finger_line: Callable[[np.ndarray], np.ndarray],
@@ -352,12 +361,13 @@ class Exp13Planner:
             if w2 is not None:
                 q = np.r_[q[:ROLL], w2, q[ROLL + 1:]]
         hold = (ROLL,) if w2 is not None else ()
-        extra, residuals, steps, jac = [], [], [], None
+        extra, residuals, steps, jac, palm = [], [], [], None, None
         for k, goal in enumerate(goals):
             iterations = (s.servo_iterations if k == 0 else 2) if use.servo else 1
-            q, residual, made, jac = servo(q, goal, self.jacobians.observe, self.jacobians.probe, iterations,
-                                           s.servo_tolerance_px, s.servo_max_step, lower, upper,
-                                           reuse=None if k == 0 else jac, hold=hold, blind=use.servo)
+            q, residual, made, jac, palm = servo(q, goal, self.jacobians.observe, self.jacobians.probe, iterations,
+                                                 s.servo_tolerance_px, s.servo_max_step, lower, upper,
+                                                 reuse=None if k == 0 else jac, hold=hold, blind=use.servo,
+                                                 palm=palm)
             extra.append(q.copy())
             residuals.append(residual)
             steps.append(made)
@@ -365,9 +375,10 @@ class Exp13Planner:
         if use.carry:
             q_lift = extra[-1]
             for height in np.asarray(s.lift_points_m, float) * self.scale:
-                q_lift, residual, _, jac = servo(q_lift, centre + height * TOWARD_CAMERA, self.jacobians.observe,
-                                                 self.jacobians.probe, s.lift_iterations, s.servo_tolerance_px,
-                                                 s.servo_max_step, lower, upper, reuse=jac, hold=hold)
+                q_lift, residual, _, jac, palm = servo(q_lift, centre + height * TOWARD_CAMERA, self.jacobians.observe,
+                                                       self.jacobians.probe, s.lift_iterations, s.servo_tolerance_px,
+                                                       s.servo_max_step, lower, upper, reuse=jac, hold=hold,
+                                                       blind=use.servo, palm=palm)
                 carry.append(q_lift.copy())
             carry_path = carry_route(graph, self.palm, carry[-1], centre, TOWARD_CAMERA, height)
             lift = {"height_px": float(height), "residual_px": float(residual),

@@ -64,6 +64,19 @@ def stored_hand_seen(graph: PPSGraph, nodes: list[int]) -> np.ndarray:
     return np.isfinite(graph.hand_depth_range[nodes]).all(axis=1) if len(nodes) else np.zeros(0, bool)
 
 
+def seen_at_home(held_at: np.ndarray, known: np.ndarray, hand_stored: np.ndarray,
+                 target_seen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exp 13's way home ends at home. Where the hand is out of the camera's view there (the graph keeps
+    no hand percept for home: `hand_stored` False at the last node), a block held in it is out of view
+    with it, so a target seen there (at least `min_object_pixels`) lies where it fell: the home node then
+    counts, as not holding it. Per node of the return, home last: `held_at`, the hand-meets-object check;
+    `known`, the nodes that count; `target_seen`. Returns (held_at, known)."""
+    held_at, known = np.asarray(held_at, bool).copy(), np.asarray(known, bool).copy()
+    if len(held_at) and not bool(np.asarray(hand_stored, bool)[-1]) and bool(np.asarray(target_seen, bool)[-1]):
+        held_at[-1], known[-1] = False, True
+    return held_at, known
+
+
 def classify_outcome(activated: bool, changed: bool, held_at: np.ndarray, known: np.ndarray | None = None) -> str:
     """Section 5.1.1: after an activation, the return shows the object with the hand at every node
     (grasp), at some (weak grasp) or at none (Palmar bump, if the object did move); without one, the

@@ -45,13 +45,27 @@ def jacobian_step(q: np.ndarray, center: np.ndarray, target: np.ndarray, jacobia
     return np.asarray(q, float) + (np.asarray(target, float) - np.asarray(center, float)) @ np.linalg.pinv(jacobian)
 
 
-def central_difference_jacobian(q: np.ndarray, observe, delta: float) -> np.ndarray:
+def central_difference_jacobian(q: np.ndarray, observe, delta: float, one_sided: bool = False) -> np.ndarray:
     """J-hat (7x3) from the observed centres at q + delta e_k and q - delta e_k (`observe(q)` gives the
     palm centre seen there); NaN rows where either is unseen. Errors of second order in delta, instead of
-    the neighbourhood's first-order curvature over ~1 rad."""
-    rows = []
+    the neighbourhood's first-order curvature over ~1 rad.
+
+    `one_sided`: where only one of a joint's two moves sees the palm, its row is the one-sided difference
+    against the palm seen at q itself (first order in delta; one more frame, taken only if needed), instead
+    of NaN. Near the edge of the palm's visibility one side of most joints loses it."""
+    q = np.asarray(q, float)
+    plus, minus = [], []
     for k in range(7):
         step = np.zeros(7)
         step[k] = delta
-        rows.append((observe(q + step) - observe(q - step)) / (2 * delta))
-    return np.array(rows)
+        plus.append(observe(q + step))
+        minus.append(observe(q - step))
+    plus, minus = np.array(plus, float), np.array(minus, float)
+    rows = (plus - minus) / (2 * delta)
+    missing = ~np.isfinite(rows).all(axis=1)
+    if one_sided and missing.any():
+        center = np.asarray(observe(q), float)
+        forward, backward = (plus - center) / delta, (center - minus) / delta
+        rows[missing] = np.where(np.isfinite(forward[missing]).all(axis=1, keepdims=True),
+                                 forward[missing], backward[missing])
+    return rows

@@ -117,9 +117,10 @@ class JacobianSource:
         return self._prober
 
     def probe(self, q: np.ndarray) -> np.ndarray | None:
-        """The small-move Jacobian at any configuration q. A joint whose moves lose sight of the palm gets
-        a zero row (the step leaves it be); None if fewer than three joints are left."""
-        jacobian = self.prober.jacobian(np.asarray(q, float), self.settings.probe_delta)
+        """The small-move Jacobian at any configuration q, one-sided for a joint where one of its moves loses
+        sight of the palm. A joint whose both moves lose it gets a zero row (the step leaves it be); None if
+        fewer than three joints are left."""
+        jacobian = self.prober.jacobian(np.asarray(q, float), self.settings.probe_delta, one_sided=True)
         known = np.isfinite(jacobian).all(axis=1)
         return np.where(known[:, None], jacobian, 0.0) if known.sum() >= 3 else None
 

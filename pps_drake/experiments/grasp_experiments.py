@@ -40,16 +40,20 @@ def job_digest(policy, aperture: float) -> str:
 def score(record: dict, boundary: float, drop_percent: float, color: str, graph: PPSGraph | None = None) -> dict:
     """The agent's outcome from its senses, and the ground truth's, side by side (section 5.1.1). With the
     graph, nodes of the way home that hold no stored hand percept are left out of the agent's check, and
-    so are those where the record says the target was not seen (`return_target_seen`, Exp 13)."""
+    so are those where the record says the target was not seen (`return_target_seen`, Exp 13); where the
+    hand is out of view at home, a target seen there is not in it (`grasp.seen_at_home`, Exp 13)."""
     apertures = np.asarray(record["apertures"], float)
     activated = grasp.reflex_activated(apertures, np.full(len(apertures), record["commanded_aperture"]),
                                        drop_percent)
     changed = bool(record["ious"]) and bool(record["ious"][0] < boundary)
-    known = None if graph is None else grasp.stored_hand_seen(graph, record.get("return_nodes", []))
+    stored = None if graph is None else grasp.stored_hand_seen(graph, record.get("return_nodes", []))
+    known, held_at = stored, record.get("return_hand_meets", [])
     seen = record.get("return_target_seen")
     if seen is not None:  # Exp 13 (`past_own_hand`): where its own hand hides the target, nothing is known
-        known = np.asarray(seen, bool) if known is None else known & np.asarray(seen, bool)
-    agent = grasp.classify_outcome(activated, changed, record.get("return_hand_meets", []), known)
+        known = np.asarray(seen, bool) if stored is None else stored & np.asarray(seen, bool)
+        if stored is not None:
+            held_at, known = grasp.seen_at_home(held_at, known, stored, seen)
+    agent = grasp.classify_outcome(activated, changed, held_at, known)
     t = record["ground_truth"][color]
     truth = grasp.classify_outcome(record["reflex_active_truth"], t["robot_contact"] and t["moved"],
                                    record.get("return_held_truth", []))

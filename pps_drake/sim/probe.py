@@ -38,5 +38,5 @@ class SmallMoveProber:
         hand, depth = self._look(q)
         return finger_line(hand, depth, self.scale)
 
-    def jacobian(self, q: np.ndarray, delta: float = 0.05) -> np.ndarray:
-        return central_difference_jacobian(np.asarray(q, float), self.observe, delta)
+    def jacobian(self, q: np.ndarray, delta: float = 0.05, one_sided: bool = False) -> np.ndarray:
+        return central_difference_jacobian(np.asarray(q, float), self.observe, delta, one_sided)
