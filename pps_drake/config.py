@@ -123,6 +123,8 @@ class PerceptionSettings:
     # Exp 13's check that the target is with the hand on the way home: an object held behind the hand shows
     # only beside it, so the stored hand mask counts grown by this many pixels
     past_hand_border_px: int = 4
+    # The object's top face (Exp 13, its yaw): the silhouette's pixels within this far (m) of its nearest depth
+    top_face_depth_m: float = 0.02
 
 
 @dataclass
@@ -184,6 +186,9 @@ class Exp13Settings:
     # Exp 10's best bin for the gripper vector against the target's major axis, C(g, o) ~ 0: the start is
     # chosen among the configurations whose |C(g, o)| is under this, if there are any
     across_cosine: float = 0.25
+    # The start is chosen among the configurations whose gripper vector, made level, lies within this many
+    # degrees of a normal of the target's top face (its yaw), if there are any: the pads close on two faces
+    face_tolerance_deg: float = 10.0
     # The wrist's roll w2 is chosen among this many values over its babbled range, by the finger line seen
     # at each; values within `roll_tolerance` of the best |cos(finger line, o)| count as level.
     roll_candidates: int = 36
@@ -299,6 +304,8 @@ class RunConfig:
                f"perception.silhouette_margin_px must be within 1..100, not {p.silhouette_margin_px}")
         _check(0 <= p.past_hand_border_px <= 20,
                f"perception.past_hand_border_px must be within 0..20, not {p.past_hand_border_px}")
+        _check(0.0 < p.top_face_depth_m <= 0.5,
+               f"perception.top_face_depth_m must be within (0, 0.5] m, not {p.top_face_depth_m}")
         _check(0.0 < p.silhouette_stand_off_m <= 0.5,
                f"perception.silhouette_stand_off_m must be within (0, 0.5] m, not {p.silhouette_stand_off_m}")
         b = self.babble
@@ -333,6 +340,8 @@ class RunConfig:
         _check(e.servo_tolerance_px > 0 and 0 < e.servo_max_step <= 1.0,
                "exp13.servo_tolerance_px must be positive and exp13.servo_max_step within (0, 1] rad")
         _check(0.0 < e.across_cosine <= 1.0, f"exp13.across_cosine must be within (0, 1], not {e.across_cosine}")
+        _check(0.0 < e.face_tolerance_deg <= 45.0,
+               f"exp13.face_tolerance_deg must be within (0, 45] degrees, not {e.face_tolerance_deg}")
         _check(e.roll_candidates >= 2 and 0 <= e.roll_tolerance < 1,
                "exp13.roll_candidates must be at least 2 and exp13.roll_tolerance within [0, 1)")
         _check(len(e.lift_points_m) >= 1 and all(0 < h <= 0.3 for h in e.lift_points_m) and e.lift_iterations >= 1,

@@ -14,8 +14,10 @@ from pps_drake.agent.approach import (
     Ingredients,
     approach_goals,
     carry_route,
+    face_offsets,
     level_roll,
     path_avoiding,
+    preferred,
     servo,
     walk_back,
 )
@@ -137,6 +139,32 @@ def test_the_roll_makes_the_finger_line_perpendicular_to_the_targets_axis():
     w2, cosine = level_roll(q, upright, rolling_fingers(0.6), candidates, 0.05)
     assert cosine < 0.05
     assert level_roll(q, upright, lambda q: np.full(3, np.nan), candidates, 0.05)[0] is None
+
+
+def test_a_start_faces_the_target_when_its_level_gripper_vector_runs_along_a_face_normal():
+    edges = 20.0  # the top face's edges in the image, degrees
+    upright = np.array([0.0, 0.0, 1.0])
+    azimuths = np.radians([20.0, 110.0, 65.0, 35.0, -160.0])
+    directions = np.column_stack([np.cos(azimuths), np.sin(azimuths), np.zeros(5)])
+    np.testing.assert_allclose(face_offsets(directions, upright, edges), [0.0, 0.0, 45.0, 15.0, 0.0], atol=1e-9)
+    # the part along the target's axis (the hand pointing down into it) does not count
+    tilted = directions + 0.7 * upright
+    np.testing.assert_allclose(face_offsets(tilted, upright, edges), face_offsets(directions, upright, edges), atol=1e-9)
+    # an axis not along d: levelled against it, not against the image
+    axis = np.array([0.0, np.sin(0.3), np.cos(0.3)])
+    level = np.array([1.0, 0.0, 0.0])
+    assert face_offsets((level + 0.5 * axis)[None], axis, 0.0)[0] == pytest.approx(0.0, abs=1e-9)
+    assert np.isnan(face_offsets(directions, upright, float("nan"))).all()
+
+
+def test_each_wish_narrows_the_starts_unless_no_start_left_meets_it():
+    usable = np.array([True, True, True, False, True])
+    across = np.array([True, True, False, True, False])
+    long_enough = np.array([False, True, True, True, False])
+    facing = np.array([True, False, False, True, True])  # only the unusable one is also across and long
+    np.testing.assert_array_equal(preferred(usable, across, long_enough, facing), [False, True, False, False, False])
+    np.testing.assert_array_equal(preferred(usable, None, facing), [True, False, False, False, True])
+    np.testing.assert_array_equal(preferred(usable), usable)
 
 
 def test_the_approach_runs_along_the_gripper_vector_into_the_target():

@@ -1,4 +1,5 @@
 """The agent's perception, checked against the renderer's label image (which the agent never sees)."""
+import cv2
 import numpy as np
 import pytest
 from conftest import handpicked, random_valid_configurations
@@ -15,6 +16,7 @@ from pps_drake.agent.perception import (
     perceive_hand,
     perceive_objects,
     silhouette,
+    top_face_angle,
     unpack_masks,
 )
 from pps_drake.config import PerceptionSettings, SceneSettings, WorldConfig
@@ -154,6 +156,38 @@ def test_a_blocks_silhouette_holds_its_shaded_faces_and_centres_on_it(model):
     # seen from straight above, only the top face shows and no percept gives the vertical
     assert np.mean(np.array(body_axis) < 12.0) >= 0.8 and np.mean(body_axis) < np.mean(colour_axis)
     assert perceive_objects(rgb, depth, model, PerceptionSettings())[0].body is None  # no background known
+
+
+def test_a_blocks_top_face_gives_its_yaw(model):
+    """The silhouette's pixels nearest in depth are the upright block's top face: the edges of OpenCV's
+    minimum-area rectangle about them run, modulo 90 degrees, where the camera sees the block's own edges
+    (its x axis at its top, projected; the label image and Drake's pose are the truth). The lit colour mask
+    alone gives a poorer yaw where a lit side face joins the top."""
+    world = build_world(WorldConfig(scene=SceneSettings(blocks=["red"])))
+    truth = GroundTruth(WorldConfig())
+    empty = build_world(WorldConfig(scene=SceneSettings(blocks=[])))
+    background = np.array(empty.port("depth_image").Eval(empty.create_context()).data[:, :, 0])
+    errors = []
+    for seed in range(24):
+        poses = sample_unoccluded_placements(world, truth, np.random.default_rng(200 + seed))
+        context = world.create_context(block_poses=poses)
+        rgb = np.array(world.port("color_image").Eval(context).data[:, :, :3])
+        depth = np.array(world.port("depth_image").Eval(context).data[:, :, 0])
+        target = perceive_objects(rgb, depth, model, PerceptionSettings(), background)[0]
+        X = poses["red"]
+        top, along = truth.project(np.array([X.multiply([0.0, 0.0, 0.055]), X.multiply([0.02, 0.0, 0.055])]))
+        edge = np.degrees(np.arctan2(along[1] - top[1], along[0] - top[0]))
+        errors.append(abs((target.body.face_angle - edge + 45.0) % 90.0 - 45.0))
+        assert 0.0 <= target.body.face_angle < 90.0
+    assert np.median(errors) < 5.0 and np.mean(np.array(errors) < 10.0) >= 0.9
+    # a square patch turned 30 degrees; and nothing nearer than the rest, no face
+    square = np.zeros((60, 60), np.uint8)
+    corners = cv2.boxPoints(((30.0, 30.0), (16.0, 16.0), 30.0)).astype(np.int32)
+    cv2.fillConvexPoly(square, corners, 1)
+    depth = np.where(square > 0, 0.5, 0.6)
+    mask = cv2.dilate(square, np.ones((9, 9), np.uint8)).astype(bool)  # with the lower rim around it
+    assert abs(top_face_angle(mask, depth, 0.02) - 30.0) < 3.0
+    assert np.isnan(top_face_angle(np.zeros((60, 60), bool), depth, 0.02))
 
 
 def test_a_silhouette_grows_only_over_what_stands_off_the_background_near_the_mask():

@@ -12,6 +12,10 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
 - across: the start chosen among the configurations whose gripper vector is perpendicular to the target's
   major axis (Exp 10's other finding, C(g, o) ~ 0; Exp 11's criterion for n_f), so that the fingers close
   across the block's middle instead of on its end;
+- face: the start chosen among those whose gripper vector, made level (its part along the target's major
+  axis taken away), points at a face of the target in the image, within a tolerance (`face_offsets`, with
+  the top face's edges from `perception.top_face_angle`), so that the pads close on two faces of a square
+  block instead of squeezing it by two corners, which pushes it out;
 - avoid: a graph path home -> start that keeps off the nodes whose stored hand percept, and the edges whose
   swept-edge percept, Exp 4's property says meets the target (`bumping_nodes`, `bumping_edges`,
   `path_avoiding`);
@@ -46,7 +50,7 @@ from pps_drake.agent.jacobian import scaled_centers
 from pps_drake.agent.perception import ranges_meet
 from pps_drake.agent.policies import Plan
 
-INGREDIENTS = ("servo", "axis", "across", "avoid", "grow", "retry", "roll", "silhouette", "carry")
+INGREDIENTS = ("servo", "axis", "across", "face", "avoid", "grow", "retry", "roll", "silhouette", "carry")
 ROLL = grasp.W2  # q^7 rolls the hand about the forearm, barely moving it in the image (section 5.4.1)
 # The camera looks down on the table from above it: off the table, toward the camera, along the line of
 # sight (depth falling, the image point kept) is up, within about 30 degrees (scaled (u, v, d)).
@@ -59,6 +63,7 @@ class Ingredients:
     servo: bool = True
     axis: bool = True
     across: bool = True
+    face: bool = True
     avoid: bool = True
     grow: bool = True
     retry: bool = True
@@ -79,6 +84,35 @@ def gripper_directions(graph: PPSGraph, scale: float) -> np.ndarray:
     norm = np.linalg.norm(g, axis=1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(norm > 1e-9, g / norm, np.nan)
+
+
+def face_offsets(directions: np.ndarray, axis: np.ndarray, face_angle: float) -> np.ndarray:
+    """For each gripper direction (scaled (u, v, d) unit vectors), the angle in degrees (0 to 45) in the image
+    between it, made level, and the nearest normal of the target's top face, whose edges run at
+    `face_angle` (degrees; a square face's normals lie along its edges). Level: its part along the target's
+    major axis `axis` (upright, the vertical as the agent sees it) taken away, if that axis is known. nan
+    where undefined."""
+    directions = np.asarray(directions, float)
+    axis = np.asarray(axis, float)
+    if np.isfinite(axis).all():
+        directions = directions - np.outer(directions @ axis, axis)
+    azimuth = np.degrees(np.arctan2(directions[:, 1], directions[:, 0]))
+    return np.abs((azimuth - face_angle + 45.0) % 90.0 - 45.0)
+
+
+def none_if_nan(x: float) -> float | None:
+    """A number for a record (JSON has no NaN): None where it is undefined."""
+    return None if np.isnan(x) else float(x)
+
+
+def preferred(usable: np.ndarray, *wishes: np.ndarray | None) -> np.ndarray:
+    """`usable` narrowed by each wish in turn (None: no wish), where some start still usable has it: a wish
+    that no usable start meets is passed over, not allowed to leave none."""
+    usable = np.asarray(usable, bool).copy()
+    for wish in wishes:
+        if wish is not None and (usable & wish).any():
+            usable &= wish
+    return usable
 
 
 def approach_goals(target: np.ndarray, direction: np.ndarray, offsets: np.ndarray) -> np.ndarray:
@@ -332,12 +366,13 @@ class Exp13Planner:
             return self.stay_home("no node to start from")
         axis = target.major_axis_3d(self.scale)
         cosines = np.abs(directions @ axis) if np.isfinite(axis).all() else np.full(len(directions), np.nan)
-        if use.across and (usable & (cosines < s.across_cosine)).any():
-            usable &= cosines < s.across_cosine
-        untried = usable.copy()
+        # The wishes, in turn: across the target's axis; facing one of its faces; not tried before here.
+        faces = face_offsets(directions, axis, target.face_angle)
+        untried = np.ones(len(usable), bool)
         untried[[k for k in self.tried if k < len(untried)]] = False
-        if untried.any():
-            usable = untried
+        with np.errstate(invalid="ignore"):  # NaN (unseen) compares False: never preferred
+            usable = preferred(usable, cosines < s.across_cosine if use.across else None,
+                               faces < s.face_tolerance_deg if use.face else None, untried)
         # A short gripper vector (the hand seen end-on) gives an unreliable axis: such a start pays for it.
         lengths = np.concatenate([self.lengths, np.reshape(self.grown.length, -1)])
         cost = (np.linalg.norm(palms - (centre[None] - offsets[0] * directions), axis=1)
@@ -388,7 +423,8 @@ class Exp13Planner:
         info = {"policy": "exp13: along the gripper axis" if use.axis else "exp13: to the target's centre",
                 "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]), "start_index": start,
                 "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()),
-                "approach_cosine": None if np.isnan(cosines[start]) else float(cosines[start]),
+                "approach_cosine": none_if_nan(cosines[start]), "face_angle": none_if_nan(target.face_angle),
+                "face_offset": none_if_nan(faces[start]),
                 "servo_residual_px": [float(r) for r in residuals],
                 "servo_steps": steps, "grown_nodes": len(self.grown),
                 "roll": None if w2 is None else {"w2": w2, "cosine": roll_cosine}, "lift": lift,

@@ -15,7 +15,8 @@ From images only (never the label image, never ground truth). Paper section 4.1.
 - Objects (blocks): pixels of colours that the background never showed, which are not self; one mask per
   colour cluster, with its depth range, centre, major axis and the spread of its pixels in (u, v, d). Its
   whole silhouette (Exp 13, beyond the paper; `silhouette`) adds the faces in shade, which have no hue to
-  match but stand off the background in depth.
+  match but stand off the background in depth. The silhouette's top face (its pixels nearest in depth)
+  gives the block's yaw in the image (`top_face_angle`).
 """
 from dataclasses import dataclass, field
 
@@ -124,6 +125,23 @@ def major_axis(mask: np.ndarray) -> np.ndarray:
     return np.array([np.cos(angle), np.sin(angle)])
 
 
+def top_face_angle(mask: np.ndarray, depth: np.ndarray, depth_tolerance: float) -> float:
+    """The direction of the edges of the object's top face in the image, in degrees within [0, 90) (a
+    square face's edges repeat every 90): OpenCV's minimum-area rectangle about the mask's pixels within
+    `depth_tolerance` (m) of its nearest depth. The camera looks down on the table, so those are its top
+    face (an upright block's end, a fallen block's side). Exp 13, beyond the paper: the block's yaw, which
+    its major axis (upright, along the line of sight) does not give. nan with under 3 such pixels."""
+    values = np.where(mask, depth, np.nan)
+    if not np.isfinite(values).any():
+        return float("nan")
+    with np.errstate(invalid="ignore"):
+        v, u = np.nonzero(values <= np.nanmin(values) + depth_tolerance)
+    if len(u) < 3:
+        return float("nan")
+    _, _, angle = cv2.minAreaRect(np.column_stack([u, v]).astype(np.float32))
+    return float(angle % 90.0)
+
+
 def iou(a: np.ndarray, b: np.ndarray) -> float:
     """Intersection over union of two boolean masks (eq. 10); 1.0 when both are empty."""
     union = np.count_nonzero(a | b)
@@ -228,6 +246,7 @@ class ObjectPercept:
     spread: np.ndarray = field(default_factory=lambda: np.full((3, 3), np.nan))
     # the percept of its whole silhouette (`silhouette`): the object as far as depth shows it
     body: "ObjectPercept | None" = None
+    face_angle: float = float("nan")  # its top face's edges in the image (`top_face_angle`), degrees
 
     def major_axis_3d(self, depth_scale: float) -> np.ndarray:
         """The major axis o in (u, v, d * depth_scale), from the pixels' spread (nan if unknown)."""
@@ -262,7 +281,8 @@ def object_percept(mask: np.ndarray, depth: np.ndarray, hue: float, settings: Pe
     silhouette as its `body`."""
     points = pixel_points(largest_component(mask), depth)  # stray pixels of the hue would swamp the spread
     spread = np.cov(points.T) if len(points) >= 3 else np.full((3, 3), np.nan)
-    percept = ObjectPercept(mask, depth_range(mask, depth), center(mask, depth), major_axis(mask), hue, spread)
+    percept = ObjectPercept(mask, depth_range(mask, depth), center(mask, depth), major_axis(mask), hue, spread,
+                            face_angle=top_face_angle(mask, depth, settings.top_face_depth_m))
     if background_depth is not None:
         whole = silhouette(mask, depth, background_depth, settings.silhouette_margin_px, settings.silhouette_stand_off_m)
         percept.body = object_percept(whole, depth, hue, settings)

@@ -54,6 +54,7 @@ perception:
   silhouette_margin_px: 10
   silhouette_stand_off_m: 0.008
   past_hand_border_px: 4
+  top_face_depth_m: 0.02
 babble:
   nodes: 3000
   sigma_fraction: 0.1
@@ -87,6 +88,7 @@ exp13:
   gripper_vector_px: 10.0
   short_gripper_cost: 5.0
   across_cosine: 0.25
+  face_tolerance_deg: 10.0
   roll_candidates: 36
   roll_tolerance: 0.05
   lift_points_m: [0.05, 0.1]
