@@ -161,8 +161,7 @@ def test_a_blocks_silhouette_holds_its_shaded_faces_and_centres_on_it(model):
 def test_a_blocks_top_face_gives_its_yaw(model):
     """The silhouette's pixels nearest in depth are the upright block's top face: the edges of OpenCV's
     minimum-area rectangle about them run, modulo 90 degrees, where the camera sees the block's own edges
-    (its x axis at its top, projected; the label image and Drake's pose are the truth). The lit colour mask
-    alone gives a poorer yaw where a lit side face joins the top."""
+    (its x axis at its top, projected: Drake's pose is the truth)."""
     world = build_world(WorldConfig(scene=SceneSettings(blocks=["red"])))
     truth = GroundTruth(WorldConfig())
     empty = build_world(WorldConfig(scene=SceneSettings(blocks=[])))
@@ -180,7 +179,7 @@ def test_a_blocks_top_face_gives_its_yaw(model):
         errors.append(abs((target.body.face_angle - edge + 45.0) % 90.0 - 45.0))
         assert 0.0 <= target.body.face_angle < 90.0
     assert np.median(errors) < 5.0 and np.mean(np.array(errors) < 10.0) >= 0.9
-    # a square patch turned 30 degrees; and nothing nearer than the rest, no face
+    # a square patch turned 30 degrees, nearer than the rim about it; an empty mask has no face
     square = np.zeros((60, 60), np.uint8)
     corners = cv2.boxPoints(((30.0, 30.0), (16.0, 16.0), 30.0)).astype(np.int32)
     cv2.fillConvexPoly(square, corners, 1)

@@ -84,7 +84,8 @@ def exp13_section(e: dict) -> list[str]:
     lines = ["## Experiment 13, beyond the paper: the approach along the gripper axis", "",
              "Not in the paper: the agent sees the block as its whole silhouette in depth (its shaded faces "
              "too), starts from a configuration whose gripper vector is perpendicular to the block's axis and "
-             "points at one of its faces (the edges of its top face, seen in depth), servos its palm (eq. 13, repeated on its own percepts) to a pre-grasp point on its gripper axis, "
+             "points at one of its faces (the edges of its top face, seen in depth), servos its palm (eq. 13, "
+             "repeated on its own percepts) to a pre-grasp point on its gripper axis, "
              "moves along that axis into the block (Exp 10's criteria), rolls its wrist so that the finger line "
              "it sees is perpendicular to the block's axis (section 5.4.1), keeps its path off the nodes and "
              "swept edges Exp 4 says meet the block, carries a grasped block home lifted toward the camera over "
