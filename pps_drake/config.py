@@ -193,6 +193,9 @@ class Exp13Settings:
     # at each; values within `roll_tolerance` of the best |cos(finger line, o)| count as level.
     roll_candidates: int = 36
     roll_tolerance: float = 0.05
+    # Starts checked, best first, by the gripper axis their roll shows (ingredient "sweep"): the first whose
+    # axis so seen keeps the wishes it was chosen for is taken, else the first checked
+    axis_checks: int = 4
     # Once the block is in hand, the palm is lifted toward the camera to these heights above the block's
     # centre (m; servoed, `lift_iterations` steps at most each), and carried home over nodes at least that high.
     lift_points_m: list[float] = field(default_factory=lambda: [0.05, 0.1])
@@ -344,6 +347,7 @@ class RunConfig:
                f"exp13.face_tolerance_deg must be within (0, 45] degrees, not {e.face_tolerance_deg}")
         _check(e.roll_candidates >= 2 and 0 <= e.roll_tolerance < 1,
                "exp13.roll_candidates must be at least 2 and exp13.roll_tolerance within [0, 1)")
+        _check(e.axis_checks >= 1, f"exp13.axis_checks must be at least 1, not {e.axis_checks}")
         _check(len(e.lift_points_m) >= 1 and all(0 < h <= 0.3 for h in e.lift_points_m) and e.lift_iterations >= 1,
                f"exp13.lift_points_m must be one or more heights within (0, 0.3] m and exp13.lift_iterations "
                f"at least 1, not {e.lift_points_m} and {e.lift_iterations}")

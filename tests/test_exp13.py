@@ -15,9 +15,12 @@ from pps_drake.agent.approach import (
     approach_goals,
     carry_route,
     face_offsets,
+    first_kept,
     level_roll,
     path_avoiding,
     preferred,
+    roll_axis,
+    roll_lines,
     servo,
     walk_back,
 )
@@ -129,16 +132,53 @@ def test_the_roll_makes_the_finger_line_perpendicular_to_the_targets_axis():
     q = np.zeros(7)
     q[ROLL] = 1.0
     upright = np.array([0.0, 0.0, 1.0])
-    w2, cosine = level_roll(q, upright, rolling_fingers(0.0), candidates, 0.05)
+    w2, cosine = level_roll(q, upright, roll_lines(q, rolling_fingers(0.0), candidates), candidates, 0.05)
     assert abs(np.cos(w2)) > 0.99 and cosine < 0.05  # the line along (1, 0, 0), across the target
     # of the level values (0 and +-pi) the one nearest the hand's own roll; the unseen ones never
     q[ROLL] = 2.9
-    w2, _ = level_roll(q, upright, rolling_fingers(0.0), candidates, 0.05)
+    w2, _ = level_roll(q, upright, roll_lines(q, rolling_fingers(0.0), candidates), candidates, 0.05)
     assert w2 == pytest.approx(0.0, abs=0.06)
     # a tilted plane of roll: the least |cos| is still the line's crossing of the target's normal plane
-    w2, cosine = level_roll(q, upright, rolling_fingers(0.6), candidates, 0.05)
+    w2, cosine = level_roll(q, upright, roll_lines(q, rolling_fingers(0.6), candidates), candidates, 0.05)
     assert cosine < 0.05
-    assert level_roll(q, upright, lambda q: np.full(3, np.nan), candidates, 0.05)[0] is None
+    assert level_roll(q, upright, np.full((61, 3), np.nan), candidates, 0.05)[0] is None
+
+
+def test_the_roll_shows_the_gripper_axis_as_the_normal_of_the_plane_its_finger_line_sweeps():
+    candidates = np.linspace(-3.0, 3.0, 61)
+    tilt = 0.6
+    lines = roll_lines(np.zeros(7), rolling_fingers(tilt), candidates)
+    normal = np.array([0.0, np.cos(tilt), -np.sin(tilt)])
+    np.testing.assert_allclose(roll_axis(lines, np.array([0.2, 1.0, 0.0])), normal, atol=1e-9)
+    np.testing.assert_allclose(roll_axis(lines, np.array([0.0, -1.0, 0.3])), -normal, atol=1e-9)  # signed
+    noisy = lines + np.random.default_rng(0).normal(scale=0.05, size=lines.shape)
+    assert np.degrees(np.arccos(roll_axis(noisy, normal) @ normal)) < 5.0
+    assert np.isnan(roll_axis(lines[:2], normal)).all()  # two lines seen: no plane
+    assert np.isnan(roll_axis(np.full((61, 3), np.nan), normal)).all()
+    along_one = np.outer(np.cos(candidates), [1.0, 0.0, 0.0]) + [0.0, 0.01, 0.0]
+    assert np.isnan(roll_axis(along_one, normal)).all()  # the lines never turn: they span no plane
+    scattered = np.random.default_rng(1).normal(size=(61, 3))
+    assert np.isnan(roll_axis(scattered, normal)).all()  # lines every which way: no plane either
+
+
+def test_the_start_is_the_cheapest_whose_look_keeps_its_wishes_else_the_cheapest_looked_at():
+    usable = np.array([True, True, False, True, True])
+    cost = np.array([3.0, 1.0, 0.0, 2.0, 4.0])
+    looked = []
+
+    def look(kept):
+        def at(k):
+            looked.append(k)
+            return (f"seen at {k}", k in kept)
+        return at
+    assert first_kept(usable, cost, look({3, 4}), 4) == (3, ("seen at 3", True), 2)
+    assert looked == [1, 3]  # by cost, the unusable one never
+    looked.clear()
+    assert first_kept(usable, cost, look({4}), 2) == (1, ("seen at 1", False), 2)  # none of two: the first
+    assert looked == [1, 3]
+    looked.clear()
+    assert first_kept(usable, cost, look(set()), 9) == (1, ("seen at 1", False), 4)  # all looked at once each
+    assert sorted(looked) == [0, 1, 3, 4]
 
 
 def test_a_start_faces_the_target_when_its_level_gripper_vector_runs_along_a_face_normal():
@@ -329,6 +369,9 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
     for a in rolled:
         servoed = a["extra"][-len(a["info"]["servo_steps"]):]  # (a grown start, before them, keeps its own)
         assert a["w2"] == a["info"]["roll"]["w2"] and all(q[ROLL] == a["w2"] for q in servoed)
+        # along the axis that the roll showed, at one of at most axis_checks starts looked at
+        assert 1 <= a["info"]["axis_checks"] <= config.exp13.axis_checks
+        assert np.linalg.norm(a["info"]["pre_grasp"]["direction"]) == pytest.approx(1.0)
     assert set(e["ablation"]) == {"placements", "all_on", *approach.INGREDIENTS}
     assert e["ablation"]["retry"]["attempts_per_trial"] == 1.0
     write_exp13_outputs(results, out / "exp13", config)

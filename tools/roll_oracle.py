@@ -28,7 +28,7 @@ def drake_level_roll(truth: GroundTruth, steps: int = 721):
     lower, upper = truth.joint_limits()
     grid = np.linspace(lower[approach.ROLL], upper[approach.ROLL], steps)
 
-    def level_roll(q, object_axis, finger_line, candidates, tolerance):
+    def level_roll(q, object_axis, lines, candidates, tolerance):
         tilt = []
         for w in grid:
             truth._set(np.r_[q[:approach.ROLL], w, q[approach.ROLL + 1:]])
@@ -40,7 +40,7 @@ def drake_level_roll(truth: GroundTruth, steps: int = 721):
     return level_roll
 
 
-def keep_roll(q, object_axis, finger_line, candidates, tolerance):
+def keep_roll(q, object_axis, lines, candidates, tolerance):
     return float(q[approach.ROLL]), float("nan")
 
 

@@ -24,6 +24,10 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
   not tried at this placement (exp13.py);
 - roll: the wrist's roll w2 chosen so that the finger line it sees is perpendicular to the target's major
   axis (`level_roll`), the gripper plane that section 5.4.1 calls the most reliable, and held there;
+- sweep: the approach runs along the gripper's axis as the roll shows it, the normal of the plane that the
+  finger line sweeps as the wrist rolls (`roll_axis`), instead of the start's stored gripper vector, which
+  can lie far off where the hand is foreshortened; a start whose axis so seen fails a wish that its stored
+  vector met (across, face) gives way to the next best, and the grown nodes keep the axis seen;
 - silhouette: the target as its whole silhouette in depth (`perception.silhouette`), with the faces in
   shade that the colour mask leaves out: its centre (the aim is the block's middle, not its lit face's),
   its mask and depth range (the path keeps off the whole block) and its major axis (for the roll; the lit
@@ -50,7 +54,8 @@ from pps_drake.agent.jacobian import scaled_centers
 from pps_drake.agent.perception import ranges_meet
 from pps_drake.agent.policies import Plan
 
-INGREDIENTS = ("servo", "axis", "across", "face", "avoid", "grow", "retry", "roll", "silhouette", "carry")
+INGREDIENTS = ("servo", "axis", "across", "face", "avoid", "grow", "retry", "roll", "sweep", "silhouette",
+               "carry")
 ROLL = grasp.W2  # q^7 rolls the hand about the forearm, barely moving it in the image (section 5.4.1)
 # The camera looks down on the table from above it: off the table, toward the camera, along the line of
 # sight (depth falling, the image point kept) is up, within about 30 degrees (scaled (u, v, d)).
@@ -68,6 +73,7 @@ class Ingredients:
     grow: bool = True
     retry: bool = True
     roll: bool = True
+    sweep: bool = True
     silhouette: bool = True
     carry: bool = True
 
@@ -250,22 +256,51 @@ def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.nd
     return q, float(np.linalg.norm(np.asarray(goal, float) - current)), iterations, jac, current
 
 
-def level_roll(q: np.ndarray, object_axis: np.ndarray, finger_line: Callable[[np.ndarray], np.ndarray],
-               candidates: np.ndarray, tolerance: float) -> tuple[float | None, float]:
+def roll_lines(q: np.ndarray, finger_line: Callable[[np.ndarray], np.ndarray], candidates: np.ndarray) -> np.ndarray:
+    """The finger lines the agent sees at q with its wrist's roll w2 set to each candidate value in turn
+    (K x 3, scaled (u, v, d); nan rows where the palm was unseen)."""
+    q = np.asarray(q, float)
+    return np.array([finger_line(np.r_[q[:ROLL], w, q[ROLL + 1:]]) for w in candidates])
+
+
+def level_roll(q: np.ndarray, object_axis: np.ndarray, lines: np.ndarray, candidates: np.ndarray,
+               tolerance: float) -> tuple[float | None, float]:
     """The wrist roll w2 that makes the gripper plane perpendicular to the target's major axis o (section
     5.4.1's intuition, which the paper's agent had no percept for): among the candidate values, the one whose
-    finger line f, seen after the move, minimises |C(f, o)|. Values within `tolerance` of the least count as
-    level, and the one nearest q's own w2 is taken (the least roll). None if no finger line was seen.
+    finger line f, seen after the move (`lines`, from `roll_lines`), minimises |C(f, o)|. Values within
+    `tolerance` of the least count as level, and the one nearest q's own w2 is taken (the least roll). None
+    if no finger line was seen.
 
     Returns (w2, its |C(f, o)|)."""
-    q = np.asarray(q, float)
-    lines = np.array([finger_line(np.r_[q[:ROLL], w, q[ROLL + 1:]]) for w in candidates])
-    cosine = np.abs(lines @ np.asarray(object_axis, float))
+    cosine = np.abs(np.asarray(lines, float) @ np.asarray(object_axis, float))
     if not np.isfinite(cosine).any():
         return None, float("nan")
     level = cosine <= np.nanmin(cosine) + tolerance  # NaN compares False: unseen values are never level
-    choice = int(np.argmin(np.where(level, np.abs(candidates - q[ROLL]), np.inf)))
+    choice = int(np.argmin(np.where(level, np.abs(candidates - np.asarray(q, float)[ROLL]), np.inf)))
     return float(candidates[choice]), float(cosine[choice])
+
+
+def roll_axis(lines: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """The gripper's axis as the agent sees it: the normal of the plane that its finger line sweeps as the
+    wrist rolls (w2 turns the hand about that axis, so every finger line is perpendicular to it), signed to
+    point along `reference` (the gripper vector, hand toward palm). A unit scaled (u, v, d) vector; nan if
+    fewer than three lines were seen, or they span no plane: they must turn (their second spread at least
+    a tenth of their first) and lie near a plane (their least spread under a quarter of the second)."""
+    lines = np.asarray(lines, float)
+    lines = lines[np.isfinite(lines).all(axis=1)]
+    if len(lines) < 3:
+        return np.full(3, np.nan)
+    spread, vectors = np.linalg.eigh(lines.T @ lines)
+    if spread[1] < 0.1 * spread[2] or spread[0] > 0.25 * spread[1]:
+        return np.full(3, np.nan)
+    normal = vectors[:, 0]
+    return -normal if normal @ np.asarray(reference, float) < 0 else normal
+
+
+def angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """The angle between two vectors in degrees (nan if either is undefined)."""
+    norms = np.linalg.norm(a) * np.linalg.norm(b)
+    return float(np.degrees(np.arccos(np.clip(np.dot(a, b) / norms, -1.0, 1.0)))) if norms > 0 else float("nan")
 
 
 def carry_route(graph: PPSGraph, palm: np.ndarray, q_lifted: np.ndarray, centre: np.ndarray, up: np.ndarray,
@@ -288,6 +323,22 @@ def carry_route(graph: PPSGraph, palm: np.ndarray, q_lifted: np.ndarray, centre:
             entry = int(np.argmin(np.where(reachable, joint_distance, np.inf)))
             return walk_back(predecessors, graph.home, entry)[::-1]
     return []
+
+
+def first_kept(usable: np.ndarray, cost: np.ndarray, look: Callable[[int], tuple], checks: int) -> tuple[int, tuple, int]:
+    """The usable starts looked at in order of cost, `checks` at most, until one keeps its wishes (`look(k)`
+    returns a tuple whose last item says so); if none does, the first looked at.
+
+    Returns (the start, what `look` said of it, how many were looked at)."""
+    usable = np.asarray(usable, bool).copy()
+    seen = []
+    while len(seen) < checks and usable.any():
+        start = int(np.argmin(np.where(usable, cost, np.inf)))
+        seen.append((start, look(start)))
+        if seen[-1][1][-1]:
+            return *seen[-1], len(seen)
+        usable[start] = False
+    return *seen[0], len(seen)
 
 
 @dataclass
@@ -345,6 +396,26 @@ class Exp13Planner:
         return Plan(path=[graph.home], n_f=graph.home, info={"policy": f"exp13: {why}: stay home"},
                          target_color=self.target_color)
 
+    def _start(self, start: int, predecessors: np.ndarray) -> tuple[list[int], list[np.ndarray], np.ndarray]:
+        """A start's graph path from home (over `predecessors`), the waypoints after it (a grown node's own q)
+        and its q."""
+        if start < self.graph.n_nodes:
+            return walk_back(predecessors, self.graph.home, start), [], self.graph.q[start]
+        q = np.asarray(self.grown.q[start - self.graph.n_nodes], float)
+        return self.grown.path[start - self.graph.n_nodes], [q], q
+
+    def _keeps_wishes(self, start: int, seen: np.ndarray, axis: np.ndarray, face_angle: float,
+                      across: np.ndarray | None, facing: np.ndarray | None) -> bool:
+        """Whether the axis seen at a start still meets the wishes (across, facing) that its stored gripper
+        vector met; True if no axis was seen."""
+        if not np.isfinite(seen).all():
+            return True
+        s = self.settings
+        if across is not None and across[start] and not abs(seen @ axis) < s.across_cosine:
+            return False
+        return not (facing is not None and facing[start]
+                    and not face_offsets(seen[None], axis, face_angle)[0] < s.face_tolerance_deg)
+
     def choose(self, objects):
         graph, s, use = self.graph, self.settings, self.ingredients
         if not objects:
@@ -371,28 +442,32 @@ class Exp13Planner:
         untried = np.ones(len(usable), bool)
         untried[[k for k in self.tried if k < len(untried)]] = False
         with np.errstate(invalid="ignore"):  # NaN (unseen) compares False: never preferred
-            usable = preferred(usable, cosines < s.across_cosine if use.across else None,
-                               faces < s.face_tolerance_deg if use.face else None, untried)
+            across = cosines < s.across_cosine if use.across else None
+            facing = faces < s.face_tolerance_deg if use.face else None
+        usable = preferred(usable, across, facing, untried)
         # A short gripper vector (the hand seen end-on) gives an unreliable axis: such a start pays for it.
         lengths = np.concatenate([self.lengths, np.reshape(self.grown.length, -1)])
         cost = (np.linalg.norm(palms - (centre[None] - offsets[0] * directions), axis=1)
                 + s.short_gripper_cost * np.maximum(0.0, s.gripper_vector_px - lengths))
-        start = int(np.argmin(np.where(usable, cost, np.inf)))
-        if start < graph.n_nodes:
-            path, prefix = walk_back(predecessors, graph.home, start), []
-            q = graph.q[start]
-        else:
-            grown = start - graph.n_nodes
-            path, q = self.grown.path[grown], np.asarray(self.grown.q[grown], float)
-            prefix = [q]
-        direction, length = directions[start], lengths[start]
-        goals = approach_goals(centre, direction, offsets)
         lower, upper = self.jacobians.lower, self.jacobians.upper
+        candidates = np.linspace(lower[ROLL], upper[ROLL], s.roll_candidates)
+        # The start's axis seen by rolling its wrist: a start whose seen axis fails a wish that its stored
+        # gripper vector met gives way to the next best, `axis_checks` at most (else the first is kept).
+        def look(start: int) -> tuple[np.ndarray | None, np.ndarray, bool]:
+            lines = (roll_lines(self._start(start, predecessors)[2], self.jacobians.finger_line, candidates)
+                     if use.roll else None)
+            seen = roll_axis(lines, directions[start]) if use.sweep and use.roll else np.full(3, np.nan)
+            return lines, seen, self._keeps_wishes(start, seen, axis, target.face_angle, across, facing)
+
+        start, (lines, seen, _), checked = first_kept(usable, cost, look,
+                                                      s.axis_checks if use.sweep and use.roll else 1)
+        path, prefix, q = self._start(start, predecessors)
+        direction = seen if np.isfinite(seen).all() else directions[start]
+        length = lengths[start]
+        goals = approach_goals(centre, direction, offsets)
         w2, roll_cosine = None, None
         if use.roll:
-            candidates = np.linspace(lower[ROLL], upper[ROLL], s.roll_candidates)
-            w2, roll_cosine = level_roll(q, axis, self.jacobians.finger_line,
-                                         candidates, s.roll_tolerance)
+            w2, roll_cosine = level_roll(q, axis, lines, candidates, s.roll_tolerance)
             if w2 is not None:
                 q = np.r_[q[:ROLL], w2, q[ROLL + 1:]]
         hold = (ROLL,) if w2 is not None else ()
@@ -423,8 +498,9 @@ class Exp13Planner:
         info = {"policy": "exp13: along the gripper axis" if use.axis else "exp13: to the target's centre",
                 "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]), "start_index": start,
                 "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()),
-                "approach_cosine": none_if_nan(cosines[start]), "face_angle": none_if_nan(target.face_angle),
-                "face_offset": none_if_nan(faces[start]),
+                "approach_cosine": none_if_nan(abs(direction @ axis)), "face_angle": none_if_nan(target.face_angle),
+                "face_offset": none_if_nan(face_offsets(direction[None], axis, target.face_angle)[0]),
+                "axis_checks": checked, "seen_axis_turn_deg": none_if_nan(angle_deg(seen, directions[start])),
                 "servo_residual_px": [float(r) for r in residuals],
                 "servo_steps": steps, "grown_nodes": len(self.grown),
                 "roll": None if w2 is None else {"w2": w2, "cosine": roll_cosine}, "lift": lift,

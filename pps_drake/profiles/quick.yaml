@@ -92,6 +92,7 @@ exp13:
   face_tolerance_deg: 10.0
   roll_candidates: 36
   roll_tolerance: 0.05
+  axis_checks: 4
   lift_points_m: [0.05, 0.1]
   lift_iterations: 2
   attempts: 3
