@@ -28,7 +28,7 @@ from pps_drake.agent.grasp import seen_at_home
 from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
 from pps_drake.agent.policies import replay_plan
 from pps_drake.config import Exp13Settings, ReachSettings, dump_config
-from pps_drake.experiments.exp13 import Exp13Experiment
+from pps_drake.experiments.exp13 import Exp13Experiment, Waves
 from pps_drake.experiments.grasp_experiments import score
 from pps_drake.experiments.trial_world import TrialWorld
 from pps_drake.pipeline import collect_results
@@ -320,11 +320,40 @@ def test_each_ingredient_can_be_switched_off_alone():
         Ingredients().without("luck")
 
 
-def exp13_inputs(small_graph, trials=2):
+def attempt(outcome: str, start: int, safe: bool) -> dict:
+    """A scored attempt's record, as far as the waves read it."""
+    pre = {"q": [0.1 * start] * 7, "palm": [1.0, 2.0, 3.0], "direction": [1.0, 0.0, 0.0], "length": 12.0, "path": [0, start],
+           "waypoint": 2}
+    return {"info": {"start_index": start, "pre_grasp": pre, "servo_residual_px": [0.5 if safe else 9.0]},
+            "change_seen_at": None, "stop_index": 3, "grasp": {"agent": outcome},
+            "block_poses_after": {"red": [1.0, 0.0, 0.0, 0.0, 0.7, 0.1, 0.8]}}
+
+
+def test_waves_put_retries_first_grow_what_was_reached_safely_and_end_at_a_grasp_or_the_last_attempt():
+    settings = Exp13Settings(attempts=2, wave=3)
+    waves = Waves("m", range(4), Ingredients(), settings)
+    assert waves.next_wave() == [(0, None), (1, None), (2, None)]
+    waves.take(0, attempt("grasp", 5, safe=True))
+    waves.take(1, attempt("bump", 6, safe=False))
+    waves.take(2, attempt("miss", 7, safe=True))
+    assert len(waves.grown) == 2 and waves.done == 1 and waves.tried(1) == (6,)
+    retry = ((("red", (1.0, 0.0, 0.0, 0.0, 0.7, 0.1, 0.8)),))
+    assert waves.next_wave() == [(1, retry), (2, retry), (3, None)]  # a wave holds `wave` attempts
+    for i in (1, 2, 3):
+        waves.take(i, attempt("bump", 8 + i, safe=False))
+    assert waves.done == 3 and not waves.finished and waves.next_wave() == [(3, retry)]
+    waves.take(3, attempt("bump", 12, safe=False))
+    assert waves.finished and waves.done == 4 and [len(p["attempts"]) for p in waves.placements()] == [1, 2, 2, 2]
+    no_retry = Waves("m", [0], Ingredients().without("retry").without("grow"), settings)
+    no_retry.take(*no_retry.next_wave()[0][:1], attempt("bump", 1, safe=True))
+    assert no_retry.finished and len(no_retry.grown) == 0
+
+
+def exp13_inputs(small_graph, trials=2, ablation_placements=1):
     """The reach results Exp 13 reads (Exp 2's boundary, Exp 4's property, the placements), and its config."""
     graph, _, config = small_graph
     config = dataclasses.replace(config, reach=ReachSettings(trials=trials),
-                                 exp13=Exp13Settings(attempts=2, wave=2, ablation_placements=1))
+                                 exp13=Exp13Settings(attempts=2, wave=2, ablation_placements=ablation_placements))
     world = TrialWorld(config, graph, ["red"])
     placements = [{"placement": {"red": world.place_blocks(np.random.default_rng([config.seed, 1, i]))["red"]
                                  .translation().tolist()}} for i in range(trials)]
@@ -337,7 +366,7 @@ def exp13_inputs(small_graph, trials=2):
 def exp13_run(small_graph, tmp_path_factory):
     graph, config, reach = exp13_inputs(small_graph)
     out = tmp_path_factory.mktemp("exp13")
-    return Exp13Experiment(config, graph, reach, out / "exp13").run(), out, config, reach
+    return Exp13Experiment(config, graph, reach, out / "exp13", workers=2).run(), out, config, reach
 
 
 def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph):
@@ -383,15 +412,18 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
     assert "Experiment 13, beyond the paper" in report and "without servo" in report
 
 
-def test_exp13_repeats_itself_exactly_with_two_workers(exp13_run, small_graph, tmp_path):
+def test_exp13_on_one_worker_repeats_its_run_on_two_exactly(exp13_run, small_graph, tmp_path):
+    """Its placements only: the ablation's rows are more placements through the same pool, and would
+    double the suite's longest test."""
     first = exp13_run[0]["exp13"]
-    graph, config, reach = exp13_inputs(small_graph)
-    again = Exp13Experiment(config, graph, reach, tmp_path / "exp13", workers=2).run()["exp13"]
+    graph, config, reach = exp13_inputs(small_graph, ablation_placements=0)
+    again = Exp13Experiment(config, graph, reach, tmp_path / "exp13", workers=1).run()["exp13"]
 
     def outcomes(e):
         return [[(a["grasp"]["agent"], a["grasp"]["truth"], a["extra"]) for a in p["attempts"]] for p in e["placements"]]
     assert outcomes(again) == outcomes(first)
-    assert {k: again[k] for k in ("reach", "outcomes", "ablation")} == {k: first[k] for k in ("reach", "outcomes", "ablation")}
+    keys = ("reach", "outcomes", "truth_outcomes", "attempts_per_trial", "grown_nodes")
+    assert {k: again[k] for k in keys} == {k: first[k] for k in keys}
 
 
 def test_an_exp13_placement_replays_attempt_by_attempt(exp13_run, small_graph, tmp_path):

@@ -35,6 +35,8 @@ grasp:
   exp9_apertures: []
   w2_max_steps: 1
   exp12_max_rounds: 1
+exp13:
+  ablation_placements: 0  # its 12 rows would be three quarters of the run; test_exp13 runs them
 analysis:
   perception_nodes: 5
   probe_nodes: 0

@@ -16,17 +16,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pps_drake.experiments.pool import TrialPool
 from pps_drake.experiments.trial_world import TrialWorld
 
 GOLDEN = json.loads((Path(__file__).parent / "data" / "golden_trials.json").read_text())
 
 
-def golden_trials(graph, config, free_motion: str) -> dict:
-    control = dataclasses.replace(config.world.control, free_motion=free_motion)
-    config = dataclasses.replace(config, world=dataclasses.replace(config.world, control=control))
-    out = {}
-    for reflex in (False, True):
-        world = TrialWorld(config, graph, ["red"], reflex=reflex)
+class GoldenTrials:
+    """A runner factory for `TrialPool` and its runner at once: a job is a reflex setting, whose three
+    trials run in turn in one world, as the golden records were made."""
+
+    def __init__(self, graph, config, free_motion: str):
+        control = dataclasses.replace(config.world.control, free_motion=free_motion)
+        self.graph, self.config = graph, dataclasses.replace(config, world=dataclasses.replace(config.world, control=control))
+
+    def __call__(self, reflex: bool | None = None):
+        if reflex is None:
+            return self
+        graph, out = self.graph, {}
+        world = TrialWorld(self.config, graph, ["red"], reflex=reflex)
         for i in range(3):
             rng = np.random.default_rng([7, 55, i])
             poses = world.place_blocks(rng)
@@ -36,6 +44,14 @@ def golden_trials(graph, config, free_motion: str) -> dict:
                    if i else int(rng.integers(graph.n_nodes)))
             record = world.trial(poses, lambda objects, n_f=n_f: (n_f, None, {"policy": "golden"}))
             out[f"reflex={reflex}/{i}"] = record.to_dict()
+        return out
+
+
+def golden_trials(graph, config, free_motion: str) -> dict:
+    """The six trials, each reflex setting on its own core."""
+    out = {}
+    with TrialPool(GoldenTrials(graph, config, free_motion), 2) as pool:
+        pool.run([False, True], lambda reflex, records: out.update(records))
     return json.loads(json.dumps(out, sort_keys=True, default=lambda v: np.asarray(v).tolist()))
 
 

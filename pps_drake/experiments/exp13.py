@@ -6,7 +6,8 @@ and, after an outcome it classifies as anything but a grasp, tries again from wh
 `exp13.wave`: the pre-grasp configurations reached safely in one wave are grown nodes for the waves
 after it, so the results do not depend on the number of workers. Each attempt is scored as Exps 8-12 are
 (the agent's five-way outcome and Drake's, side by side) and checkpointed in DIR/exp13.checkpoint.jsonl.
-The ablation runs the first `exp13.ablation_placements` placements again with each ingredient off.
+The ablation runs the first `exp13.ablation_placements` placements again with each ingredient off,
+side by side with the main run (each one's next wave in one batch, which keeps every worker busy).
 
 On the way in, the agent judges an apparent change only on the pixels its own hand leaves visible
 (`Plan.past_own_hand`, with the self-colour model it learned in Exp 1): its hand passing in front of the
@@ -83,6 +84,52 @@ def summarize(placements: list[dict]) -> dict:
                                         "mean": float(np.mean(wall)) if wall else None}}
 
 
+class Waves:
+    """One method's placements, attempt by attempt, in waves of `settings.wave`: the retries the last wave
+    left, then first attempts. The pre-grasp configurations reached safely in a wave are grown nodes for
+    the waves after it."""
+
+    def __init__(self, name: str, placements, ingredients: Ingredients, settings):
+        self.name, self.ingredients, self.settings = name, ingredients, settings
+        self.attempts_allowed = settings.attempts if ingredients.retry else 1
+        self.grown = GrownNodes()
+        self.attempts: dict[int, list[dict]] = {i: [] for i in placements}
+        self.waiting = list(placements)  # first attempts, in order
+        self.retries: list[tuple[int, tuple]] = []
+        self.done = 0
+
+    @property
+    def finished(self) -> bool:
+        """No attempt is left to hand out (those of the wave handed out last are taken first)."""
+        return not (self.waiting or self.retries)
+
+    def next_wave(self) -> list[tuple[int, tuple | None]]:
+        """(placement, the block poses a retry starts from, or None for a first attempt) for each attempt."""
+        room = max(self.settings.wave - len(self.retries), 0)
+        wave = self.retries + [(i, None) for i in self.waiting[:room]]
+        self.waiting, self.retries = self.waiting[room:], []
+        return wave
+
+    def tried(self, i: int) -> tuple:
+        """The starts of placement i's attempts so far."""
+        return tuple(a["info"]["start_index"] for a in self.attempts[i] if "start_index" in a["info"])
+
+    def take(self, i: int, record: dict) -> None:
+        """Placement i's scored attempt: grow its pre-grasp configuration if it was reached safely, and try
+        again after anything but a grasp, while attempts remain."""
+        self.attempts[i].append(record)
+        if self.ingredients.grow and safe_pre_grasp(record, self.settings.servo_tolerance_px):
+            pre = record["info"]["pre_grasp"]
+            self.grown.add(pre["q"], pre["palm"], pre["direction"], pre["length"], pre["path"])
+        if record["grasp"]["agent"] != "grasp" and len(self.attempts[i]) < self.attempts_allowed:
+            self.retries.append((i, tuple(sorted((c, tuple(p)) for c, p in record["block_poses_after"].items()))))
+        else:
+            self.done += 1
+
+    def placements(self) -> list[dict]:
+        return [{"placement_index": i, "attempts": a} for i, a in self.attempts.items()]
+
+
 class Exp13Experiment:
     """Experiment 13 and its ablation, on the reach results (Exp 2's boundary, Exp 4's property, the placements)
     of the same graph, seed and world."""
@@ -112,17 +159,19 @@ class Exp13Experiment:
 
     def run(self) -> dict:
         k = min(self.settings.ablation_placements, self.trials)
+        full = Waves("exp13", range(self.trials), Ingredients(), self.settings)
+        ablation = [Waves(f"exp13_without_{name}", range(k), Ingredients().without(name), self.settings)
+                    for name in (INGREDIENTS if k else ())]
         with RunLock(self.out), TrialPool(self.make_runner, self.workers) as self.pool:
-            full, grown = self._method("exp13", range(self.trials), Ingredients())
-            ablation = {}
-            for name in INGREDIENTS if k else ():
-                ablation[name], _ = self._method(f"exp13_without_{name}", range(k), Ingredients().without(name))
-        first = full[:k]
-        results = {"exp13": {**summarize(full), "placements": full, "grown_nodes": len(grown),
+            self._side_by_side([full, *ablation])
+        first = full.placements()[:k]
+        results = {"exp13": {**summarize(full.placements()), "placements": full.placements(),
+                             "grown_nodes": len(full.grown),
                              "learned": {"boundary": self.boundary, "exp4_property": self.prop},
                              "ablation": {"placements": k,
                                           "all_on": self._ablation_row(first),
-                                          **{name: self._ablation_row(p) for name, p in ablation.items()}}}}
+                                          **{name: self._ablation_row(w.placements())
+                                             for name, w in zip(INGREDIENTS, ablation)}}}}
         if self.world_mismatch:
             results["world_mismatch_allowed"] = self.world_mismatch
         return results
@@ -133,41 +182,26 @@ class Exp13Experiment:
         return {"reach_l": s["reach"]["l"], "grasps": s["outcomes"]["grasp"],
                 "ground_truth_grasp_rate": s["ground_truth_grasp_rate"], "attempts_per_trial": s["attempts_per_trial"]}
 
-    def _method(self, name: str, placements, ingredients: Ingredients) -> tuple[list[dict], GrownNodes]:
-        """Every placement's attempts, in waves; the nodes grown along the way."""
-        s = self.settings
-        attempts_allowed = s.attempts if ingredients.retry else 1
-        grown = GrownNodes()
-        attempts: dict[int, list[dict]] = {i: [] for i in placements}
-        waiting = list(placements)  # first attempts, in order
-        retries: list[tuple[int, tuple]] = []
-        done, total = 0, len(attempts)
-        while waiting or retries:
-            batch = retries + [(i, None) for i in waiting[: max(s.wave - len(retries), 0)]]
-            waiting = waiting[max(s.wave - len(retries), 0):]
-            retries = []
-            jobs, grown_so_far = [], grown.to_dict()
-            for i, poses in batch:
-                tried = tuple(a["info"]["start_index"] for a in attempts[i] if "start_index" in a["info"])
-                policy = Exp13Choice(self.prop, s, ingredients, grown_so_far, self.config.grasp.reflex_drop_percent,
-                                     self.color, tried)
-                key = f"{name}/{i}/attempt{len(attempts[i])}"
-                jobs.append(TrialJob(key, evaluation_placement_key(self.config.seed, i), (self.color,), True, policy,
-                                     APERTURE, start_poses=poses, rest_s=REST_S if poses else 0.0, timed=True,
-                                     meta={"i": i, "digest": job_digest([policy, poses, REST_S], APERTURE)}))
-            records = self._batch(jobs)
-            for job in jobs:  # in the batch's order, so that what grows does not depend on the workers
-                i, record = job.meta["i"], records[job.key]
-                attempts[i].append(record)
-                if ingredients.grow and safe_pre_grasp(record, s.servo_tolerance_px):
-                    pre = record["info"]["pre_grasp"]
-                    grown.add(pre["q"], pre["palm"], pre["direction"], pre["length"], pre["path"])
-                if record["grasp"]["agent"] != "grasp" and len(attempts[i]) < attempts_allowed:
-                    retries.append((i, tuple(sorted((c, tuple(p)) for c, p in record["block_poses_after"].items()))))
-                else:
-                    done += 1
-            self.progress(name, done, total)
-        return [{"placement_index": i, "attempts": attempts[i]} for i in placements], grown
+    def _side_by_side(self, methods: list[Waves]) -> None:
+        """Every method's waves, the next wave of each in one batch, so that a worker idle at the end of one
+        method's wave runs another's. Each method's waves are what they would be alone."""
+        while any(not w.finished for w in methods):
+            jobs = []
+            for w in methods:
+                grown_so_far = w.grown.to_dict()
+                for i, poses in w.next_wave():
+                    policy = Exp13Choice(self.prop, self.settings, w.ingredients, grown_so_far,
+                                         self.config.grasp.reflex_drop_percent, self.color, w.tried(i))
+                    key = f"{w.name}/{i}/attempt{len(w.attempts[i])}"
+                    jobs.append((w, TrialJob(key, evaluation_placement_key(self.config.seed, i), (self.color,), True,
+                                             policy, APERTURE, start_poses=poses, rest_s=REST_S if poses else 0.0,
+                                             timed=True,
+                                             meta={"i": i, "digest": job_digest([policy, poses, REST_S], APERTURE)})))
+            records = self._batch([job for _, job in jobs])
+            for w, job in jobs:  # in the batch's order, so that what grows does not depend on the workers
+                w.take(job.meta["i"], records[job.key])
+            for w in {id(w): w for w, _ in jobs}.values():
+                self.progress(w.name, w.done, len(w.attempts))
 
     def _batch(self, jobs: list[TrialJob]) -> dict[str, dict]:
         """Run (or recall from the checkpoint) the jobs; their scored records by key."""
