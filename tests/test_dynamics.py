@@ -67,6 +67,12 @@ def test_reflex_grasps_a_block_between_the_open_fingers_and_carries_it(dynamic_c
     assert np.linalg.norm((block_after - block_before) - (palm_after - palm_before)) < 0.015  # moved with the hand
     log = world.contact_monitor.log(world.contact_monitor.GetMyContextFromRoot(context))
     assert log.hand_touched("red", HAND_BODIES)
+    # The next trial in the same context, the block far from the hand: no touch from the last one's end.
+    world.reset(context, dynamic_config.home_q, 100.0, {"red": block_pose_on_table(dynamic_config.scene, 0.9, -0.2)})
+    context.SetTime(0.0)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.05)
+    assert not world.contact_monitor.log(world.contact_monitor.GetMyContextFromRoot(context)).touched_by
 
 
 def test_a_side_swipe_bumps_the_block_and_the_fingers_stay_open_without_the_reflex(dynamic_config):

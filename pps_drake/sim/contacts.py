@@ -50,7 +50,9 @@ class ContactMonitor(LeafSystem):
         self._log = self.DeclareCacheEntry("contact_log", ValueProducer(allocate=lambda: AbstractValue.Make(ContactLog()),
                                                                          calc=lambda context, value: None),
                                            {self.nothing_ticket()})
-        self.DeclarePeriodicPublishEvent(period, 0.0, self._update)
+        # From the first step on: until a discrete plant has stepped, its contact results are sampled ones,
+        # those of the last step before the state was set (the trial before, in a reused context).
+        self.DeclarePeriodicPublishEvent(period, period, self._update)
 
     def log(self, context) -> ContactLog:
         return self._mutable_log(context)
