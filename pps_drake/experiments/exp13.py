@@ -164,12 +164,12 @@ class Exp13Experiment:
                     for name in (INGREDIENTS if k else ())]
         with RunLock(self.out), TrialPool(self.make_runner, self.workers) as self.pool:
             self._side_by_side([full, *ablation])
-        first = full.placements()[:k]
-        results = {"exp13": {**summarize(full.placements()), "placements": full.placements(),
+        placements = full.placements()
+        results = {"exp13": {**summarize(placements), "placements": placements,
                              "grown_nodes": len(full.grown),
                              "learned": {"boundary": self.boundary, "exp4_property": self.prop},
                              "ablation": {"placements": k,
-                                          "all_on": self._ablation_row(first),
+                                          "all_on": self._ablation_row(placements[:k]),
                                           **{name: self._ablation_row(w.placements())
                                              for name, w in zip(INGREDIENTS, ablation)}}}}
         if self.world_mismatch:
@@ -186,10 +186,13 @@ class Exp13Experiment:
         """Every method's waves, the next wave of each in one batch, so that a worker idle at the end of one
         method's wave runs another's. Each method's waves are what they would be alone."""
         while any(not w.finished for w in methods):
-            jobs = []
+            jobs, stepped = [], []
             for w in methods:
+                wave = w.next_wave()
+                if wave:
+                    stepped.append(w)
                 grown_so_far = w.grown.to_dict()
-                for i, poses in w.next_wave():
+                for i, poses in wave:
                     policy = Exp13Choice(self.prop, self.settings, w.ingredients, grown_so_far,
                                          self.config.grasp.reflex_drop_percent, self.color, w.tried(i))
                     key = f"{w.name}/{i}/attempt{len(w.attempts[i])}"
@@ -200,7 +203,7 @@ class Exp13Experiment:
             records = self._batch([job for _, job in jobs])
             for w, job in jobs:  # in the batch's order, so that what grows does not depend on the workers
                 w.take(job.meta["i"], records[job.key])
-            for w in {id(w): w for w, _ in jobs}.values():
+            for w in stepped:
                 self.progress(w.name, w.done, len(w.attempts))
 
     def _batch(self, jobs: list[TrialJob]) -> dict[str, dict]:
