@@ -196,6 +196,10 @@ class Exp13Settings:
     # Starts checked, best first, by the gripper axis their roll shows (ingredient "sweep"): the first whose
     # axis so seen keeps the wishes it was chosen for is taken, else the first checked
     axis_checks: int = 4
+    # A start from which the servo leaves one of its goals more than `reach_tolerance_px` away (scaled px)
+    # gives way to the next best, `reach_checks` more at most; then the one that came nearest is kept
+    reach_tolerance_px: float = 3.0
+    reach_checks: int = 2
     # Once the block is in hand, the palm is lifted toward the camera to these heights above the block's
     # centre (m; servoed, `lift_iterations` steps at most each), and carried home over nodes at least that high.
     lift_points_m: list[float] = field(default_factory=lambda: [0.05, 0.1])
@@ -348,6 +352,9 @@ class RunConfig:
         _check(e.roll_candidates >= 2 and 0 <= e.roll_tolerance < 1,
                "exp13.roll_candidates must be at least 2 and exp13.roll_tolerance within [0, 1)")
         _check(e.axis_checks >= 1, f"exp13.axis_checks must be at least 1, not {e.axis_checks}")
+        _check(e.reach_tolerance_px > 0 and e.reach_checks >= 0,
+               f"exp13.reach_tolerance_px must be positive and exp13.reach_checks at least 0, not "
+               f"{e.reach_tolerance_px} and {e.reach_checks}")
         _check(len(e.lift_points_m) >= 1 and all(0 < h <= 0.3 for h in e.lift_points_m) and e.lift_iterations >= 1,
                f"exp13.lift_points_m must be one or more heights within (0, 0.3] m and exp13.lift_iterations "
                f"at least 1, not {e.lift_points_m} and {e.lift_iterations}")

@@ -115,6 +115,19 @@ def test_the_servo_leaves_a_held_joint_where_it_is():
     assert q[ROLL] == q0[ROLL] and residual < 0.5  # the other six joints reach the goal alone
 
 
+def test_the_servo_moves_the_other_joints_where_one_stands_at_its_limit():
+    q0 = np.full(7, 0.3)
+    goal = palm_seen(q0 + np.array([0.3, -0.2, 0.3, 0.2, -0.3, 0.2, 0.0]))
+    lower, upper = LOWER.copy(), UPPER.copy()
+    upper[1] = lower[4] = 0.3  # the goal's own configuration lies past them; another does not
+    jacobian = lambda q: central_difference_jacobian(q, palm_seen, 0.05)  # noqa: E731
+    q, residual, *_ = servo(q0, goal, palm_seen, jacobian, 2, 0.01, 1.0, lower, upper)
+    assert q[1] <= 0.3 and q[4] >= 0.3 and residual < 0.01  # clipped instead, the palm falls 0.24 px short
+    dq = approach.step_within_limits(np.ones(3), np.eye(7, 3), np.zeros(7), 10.0, np.full(7, -1.0),
+                                     np.r_[1.0, 0.5, np.ones(5)])
+    np.testing.assert_allclose(dq, [1.0, 0.0, 1.0, 0, 0, 0, 0])  # joint 1 held, not clipped to 0.5
+
+
 def rolling_fingers(tilt):
     """A hand whose finger line turns with w2 in the plane spanned by (1, 0, 0) and (0, 0, 1), tilted from
     it by `tilt`; the palm unseen for w2 > 2.5."""
@@ -179,6 +192,27 @@ def test_the_start_is_the_cheapest_whose_look_keeps_its_wishes_else_the_cheapest
     looked.clear()
     assert first_kept(usable, cost, look(set()), 9) == (1, ("seen at 1", False), 4)  # all looked at once each
     assert sorted(looked) == [0, 1, 3, 4]
+
+
+def test_a_start_whose_servo_falls_short_gives_way_to_the_next_else_the_nearest_is_kept():
+    usable, worst = np.ones(5, bool), {0: 9.0, 1: 2.0, 2: 5.0, 3: 0.5, 4: 4.0}  # the servo's worst residual
+
+    def pick(left):  # the cheapest left (index order), as first_kept picks, with one look each
+        start = int(np.flatnonzero(left)[0])
+        return start, f"look {start}", 1
+
+    def approach_from(start, said):
+        return {"start": start, "said": said, "residuals": [0.1, worst[start]]}
+
+    chosen, tried, looks = approach.nearest_in_reach(usable, pick, approach_from, 3.0, 2)
+    assert chosen["start"] == 1 and [a["start"] for a in tried] == [0, 1] and looks == 2  # 0 fell short
+    chosen, tried, _ = approach.nearest_in_reach(usable, pick, approach_from, 1.0, 2)
+    assert chosen["start"] == 1 and len(tried) == 3  # 0, 1 and 2 fall short: the nearest of them is kept
+    assert approach.nearest_in_reach(usable, pick, approach_from, 1.0, 0)[0]["start"] == 0  # no checks
+    assert approach.nearest_in_reach(usable, pick, approach_from, 1.0, 9)[0]["start"] == 3
+    only = np.zeros(5, bool)
+    only[2] = True
+    assert len(approach.nearest_in_reach(only, pick, approach_from, 1.0, 9)[1]) == 1  # none left to try
 
 
 def test_a_start_faces_the_target_when_its_level_gripper_vector_runs_along_a_face_normal():
@@ -259,6 +293,30 @@ def test_an_edge_that_sweeps_through_the_target_is_avoided_though_both_its_ends_
     skip = np.zeros(graph.n_nodes, bool)
     skip[i] = True
     assert not approach.bumping_edges(graph, target, depth, prop, skip=skip)[index]  # avoided with its node
+
+
+def test_a_move_off_the_graph_bumps_where_its_swept_area_or_its_end_meets_the_target(small_graph):
+    graph = small_graph[0]
+    prop = {"mask": "hand", "cell": "mask_and_depth"}
+    for i, j in graph.edges:  # a move whose swept area holds pixels that neither end's hand covers
+        between = graph.swept_edge(i, j)[0] & ~(graph.hand_mask(i) | graph.hand_mask(j))
+        if between.sum() >= 4 and np.isfinite(graph.hand_depth_range[[i, j]]).all():
+            break
+    start_hand = (graph.hand_mask(i), graph.hand_depth_range[i])
+    seen_mask, seen_range = graph.hand_mask(j), graph.hand_depth_range[j]  # the hand seen where the move ends
+    depth = graph.hand_depth_range[[i, j]].mean(axis=0)
+
+    def bumps(pixel, depth_range):
+        target = np.zeros(graph.image_shape, bool)
+        target[tuple(pixel)] = True
+        return approach.move_bumps(start_hand, (seen_mask, seen_range), target, np.asarray(depth_range), prop)
+
+    assert bumps(np.argwhere(between)[0], depth)  # swept through on the way
+    assert bumps(np.argwhere(seen_mask & ~graph.hand_mask(i))[0], seen_range)  # the hand at the grown node
+    beyond = np.nanmax(graph.hand_depth_range[[i, j]]) + np.array([1.0, 2.0])  # behind both hands
+    assert not bumps(np.argwhere(between)[0], beyond)
+    outside = np.argwhere(~graph.swept_edge(i, j)[0])[0]
+    assert not bumps(outside, depth)
 
 
 def test_the_carry_route_keeps_the_hand_nearer_the_camera_than_the_lift(small_graph):
@@ -398,8 +456,10 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
     for a in rolled:
         servoed = a["extra"][-len(a["info"]["servo_steps"]):]  # (a grown start, before them, keeps its own)
         assert a["w2"] == a["info"]["roll"]["w2"] and all(q[ROLL] == a["w2"] for q in servoed)
-        # along the axis that the roll showed, at one of at most axis_checks starts looked at
-        assert 1 <= a["info"]["axis_checks"] <= config.exp13.axis_checks
+        # along the axis that the roll showed, at most axis_checks starts looked at for each start approached
+        e13 = config.exp13
+        assert 1 <= a["info"]["axis_checks"] <= e13.axis_checks * (e13.reach_checks + 1)
+        assert 0 <= a["info"]["starts_out_of_reach"] <= e13.reach_checks + 1
         assert np.linalg.norm(a["info"]["pre_grasp"]["direction"]) == pytest.approx(1.0)
     assert set(e["ablation"]) == {"placements", "all_on", *approach.INGREDIENTS}
     assert e["ablation"]["retry"]["attempts_per_trial"] == 1.0

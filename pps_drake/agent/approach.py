@@ -6,7 +6,9 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
 (`Ingredients`) to measure what it adds:
 
 - servo: eq. 13 taken again and again, perceiving the palm after each step, until its centre is within a
-  tolerance of the goal (`servo`), instead of one linear step;
+  tolerance of the goal (`servo`), instead of one linear step; a joint that a step would push past the
+  limits it babbled within is held and the others take its share (`step_within_limits`), and a start
+  from which the servo leaves a goal far off gives way to the next best (`nearest_in_reach`);
 - axis: the approach along the gripper's own axis (Exp 10: cos(m, g) = 1), from a pre-grasp point
   before the target's centre, in a straight final motion into it (`approach_goals`);
 - across: the start chosen among the configurations whose gripper vector is perpendicular to the target's
@@ -18,7 +20,9 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
   block instead of squeezing it by two corners, which pushes it out;
 - avoid: a graph path home -> start that keeps off the nodes whose stored hand percept, and the edges whose
   swept-edge percept, Exp 4's property says meets the target (`bumping_nodes`, `bumping_edges`,
-  `path_avoiding`);
+  `path_avoiding`); a grown node is reached over such a path to the node it was first reached from, and
+  its move off the graph from there judged the same way on the hand the agent sees at the grown node
+  (`move_bumps`);
 - grow: the pre-grasp configurations reached safely become new nodes for later attempts (`GrownNodes`);
 - retry: after a detected miss or bump the agent tries again from what it now sees, from a start it has
   not tried at this placement (exp13.py);
@@ -51,7 +55,7 @@ from scipy.sparse.csgraph import dijkstra
 from pps_drake.agent import grasp, reach
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.jacobian import scaled_centers
-from pps_drake.agent.perception import ranges_meet
+from pps_drake.agent.perception import convex_hull_mask, ranges_meet
 from pps_drake.agent.policies import Plan
 
 INGREDIENTS = ("servo", "axis", "across", "face", "avoid", "grow", "retry", "roll", "sweep", "silhouette",
@@ -176,6 +180,25 @@ def bumping_edges(graph: PPSGraph, target_mask: np.ndarray, target_range: np.nda
     return (cells == reach.CELLS.index(prop["cell"])) & tested
 
 
+def move_bumps(start_hand: tuple, end_hand: tuple, target_mask: np.ndarray, target_range: np.ndarray,
+               prop: dict) -> bool:
+    """Whether one straight move between two configurations where the agent sees its hand as `start_hand` and
+    `end_hand` (each (mask, depth range)) would meet the target by Exp 4's chosen property: the hand at the
+    end, or the area swept on the way (s_ij, the convex hull of both hand masks with their joint depth range,
+    section 4.1.1), as `bumping_nodes` and `bumping_edges` judge the graph's own nodes and edges."""
+    (start_mask, start_range), (end_mask, end_range) = start_hand, end_hand
+    end_mask, end_range = np.asarray(end_mask, bool), np.asarray(end_range, float)
+    swept = convex_hull_mask(np.asarray(start_mask, bool) | end_mask)
+    ranges = np.vstack([start_range, end_range])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # the hand seen at neither end
+        swept_range = np.array([np.nanmin(ranges[:, 0]), np.nanmax(ranges[:, 1])])
+    target_mask = np.asarray(target_mask, bool)
+    cells = [reach.cell(bool((m & target_mask).any()), bool(ranges_meet(r, target_range)))
+             for m, r in ((end_mask, end_range), (swept, swept_range))]
+    return prop["cell"] in cells
+
+
 def path_avoiding(graph: PPSGraph, avoid: np.ndarray,
                   avoid_edges: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Distances and predecessors from home over the graph without the `avoid` nodes and the `avoid_edges`
@@ -200,13 +223,32 @@ def walk_back(predecessors: np.ndarray, home: int, goal: int) -> list[int]:
     return path[::-1]
 
 
+def step_within_limits(error: np.ndarray, jacobian: np.ndarray, q: np.ndarray, max_step: float,
+                       lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Eq. 13's step dq = (goal - c^p) J-hat^+, at most `max_step` long, with each joint that it would push
+    past its limit held where it is (its row of J-hat taken as zero) and the step solved again, so that the
+    other joints take that joint's share of the move; clipping it afterwards would leave the palm short."""
+    jacobian = np.array(jacobian, float)
+    q = np.asarray(q, float)
+    for _ in range(len(q)):
+        dq = np.asarray(error, float) @ np.linalg.pinv(jacobian)
+        norm = np.linalg.norm(dq)
+        if norm > max_step:
+            dq *= max_step / norm
+        past = ((q + dq > upper) & (dq > 0)) | ((q + dq < lower) & (dq < 0))
+        if not past.any():
+            break
+        jacobian[past] = 0.0
+    return dq
+
+
 def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.ndarray],
           jacobian: Callable[[np.ndarray], np.ndarray], iterations: int, tolerance: float, max_step: float,
           lower: np.ndarray, upper: np.ndarray, reuse: np.ndarray | None = None,
           hold: tuple[int, ...] = (), blind: bool = False,
           palm: np.ndarray | None = None) -> tuple[np.ndarray, float, int, np.ndarray | None, np.ndarray]:
-    """Eq. 13 closed: q <- q + (goal - c^p(q)) J-hat(q)^+, perceiving the palm after each step, until it
-    is within `tolerance` of the goal or `iterations` steps are made. A step that would lose sight of the
+    """Eq. 13 closed: q <- q + (goal - c^p(q)) J-hat(q)^+ (`step_within_limits`), perceiving the palm after
+    each step, until it is within `tolerance` of the goal or `iterations` steps are made. A step that would lose sight of the
     palm is halved (at most three times); if the palm is still unseen, the servo stops there, or with
     `blind` takes the whole step without sight, the palm predicted by the last J-hat (eq. 13 open loop, as
     the paper's agent always moves) until it is seen again. Where J-hat cannot be probed again (its moves
@@ -238,10 +280,7 @@ def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.nd
         if hold:
             jac = jac.copy()
             jac[list(hold)] = 0.0
-        dq = error @ np.linalg.pinv(jac)
-        norm = np.linalg.norm(dq)
-        if norm > max_step:
-            dq *= max_step / norm
+        dq = step_within_limits(error, jac, q, max_step, lower, upper)
         for halving in range(4):
             candidate = np.clip(q + dq * 0.5 ** halving, lower, upper)
             seen_there, seen = observe(candidate), True
@@ -341,6 +380,26 @@ def first_kept(usable: np.ndarray, cost: np.ndarray, look: Callable[[int], tuple
     return *seen[0], len(seen)
 
 
+def nearest_in_reach(usable: np.ndarray, pick: Callable[[np.ndarray], tuple], approach: Callable[[int, tuple], dict],
+                     tolerance: float, checks: int) -> tuple[dict, list[dict], int]:
+    """Starts picked in turn from those still usable (`pick(usable)` returns (start, what its look said, the
+    looks made), as `first_kept`), each approached (`approach(start, said)` returns a dict with the servo's
+    "residuals" at its goals), until one leaves none of them more than `tolerance` away, `checks` more have
+    been tried, or no start is left. The approach kept is the one that came nearest (the least largest
+    residual; the earlier of equals).
+
+    Returns (that approach, every approach tried, the looks made)."""
+    usable = np.asarray(usable, bool).copy()
+    tried, looks = [], 0
+    while True:
+        start, said, looked = pick(usable)
+        looks += looked
+        tried.append(approach(start, said))
+        usable[start] = False
+        if max(tried[-1]["residuals"]) <= tolerance or len(tried) > checks or not usable.any():
+            return min(tried, key=lambda a: max(a["residuals"])), tried, looks
+
+
 @dataclass
 class GrownNodes:
     """Configurations the agent reached safely near earlier targets (goal-directed growth): each with the
@@ -396,13 +455,24 @@ class Exp13Planner:
         return Plan(path=[graph.home], n_f=graph.home, info={"policy": f"exp13: {why}: stay home"},
                          target_color=self.target_color)
 
+    def _grown_entries(self) -> np.ndarray:
+        """The graph node each grown node was reached from (the last node of the path that led to it)."""
+        return np.array([path[-1] for path in self.grown.path], int)
+
     def _start(self, start: int, predecessors: np.ndarray) -> tuple[list[int], list[np.ndarray], np.ndarray]:
-        """A start's graph path from home (over `predecessors`), the waypoints after it (a grown node's own q)
-        and its q."""
+        """A start's graph path from home (over `predecessors`, so that it keeps off this target), the
+        waypoints after it (a grown node's own q) and its q. A grown node is reached over the path to the
+        node it was first reached from, planned again: its old path kept off an earlier target, not this one."""
         if start < self.graph.n_nodes:
             return walk_back(predecessors, self.graph.home, start), [], self.graph.q[start]
-        q = np.asarray(self.grown.q[start - self.graph.n_nodes], float)
-        return self.grown.path[start - self.graph.n_nodes], [q], q
+        k = start - self.graph.n_nodes
+        q = np.asarray(self.grown.q[k], float)
+        return walk_back(predecessors, self.graph.home, self._grown_entries()[k]), [q], q
+
+    def _hand(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The hand the agent sees at q: its mask and depth range."""
+        hand = self.jacobians.hand(q)
+        return hand.hand_mask, hand.hand_depth_range
 
     def _keeps_wishes(self, start: int, seen: np.ndarray, axis: np.ndarray, face_angle: float,
                       across: np.ndarray | None, facing: np.ndarray | None) -> bool:
@@ -432,7 +502,18 @@ class Exp13Planner:
         palms = np.vstack([self.palm, np.reshape(self.grown.palm, (-1, 3))])
         directions = np.vstack([self.directions, np.reshape(self.grown.direction, (-1, 3))])
         usable = np.isfinite(palms).all(axis=1) & np.isfinite(directions).all(axis=1)
-        usable[: graph.n_nodes] &= np.isfinite(distance) & ~avoid
+        reachable = np.isfinite(distance) & ~avoid
+        entries = self._grown_entries()
+        usable &= np.r_[reachable, reachable[entries]]  # a grown node by the node it was reached from
+        # A grown node is reached in one straight move from that node, which no stored percept covers: the
+        # agent looks at its hand there, and keeps off a move that Exp 4's property says meets the target.
+        avoid_grown = np.zeros(len(self.grown), bool)
+        if use.avoid:
+            for k in np.flatnonzero(usable[graph.n_nodes:]):
+                entry = (graph.hand_mask(entries[k]), graph.hand_depth_range[entries[k]])
+                avoid_grown[k] = move_bumps(entry, self._hand(self.grown.q[k]), target.mask, target.depth_range,
+                                            self.prop)
+            usable[graph.n_nodes:] &= ~avoid_grown
         if not usable.any():
             return self.stay_home("no node to start from")
         axis = target.major_axis_3d(self.scale)
@@ -459,28 +540,43 @@ class Exp13Planner:
             seen = roll_axis(lines, directions[start]) if use.sweep and use.roll else np.full(3, np.nan)
             return lines, seen, self._keeps_wishes(start, seen, axis, target.face_angle, across, facing)
 
-        start, (lines, seen, _), checked = first_kept(usable, cost, look,
-                                                      s.axis_checks if use.sweep and use.roll else 1)
-        path, prefix, q = self._start(start, predecessors)
-        direction = seen if np.isfinite(seen).all() else directions[start]
-        length = lengths[start]
-        goals = approach_goals(centre, direction, offsets)
-        w2, roll_cosine = None, None
-        if use.roll:
-            w2, roll_cosine = level_roll(q, axis, lines, candidates, s.roll_tolerance)
-            if w2 is not None:
-                q = np.r_[q[:ROLL], w2, q[ROLL + 1:]]
-        hold = (ROLL,) if w2 is not None else ()
-        extra, residuals, steps, jac, palm = [], [], [], None, None
-        for k, goal in enumerate(goals):
-            iterations = (s.servo_iterations if k == 0 else 2) if use.servo else 1
-            q, residual, made, jac, palm = servo(q, goal, self.jacobians.observe, self.jacobians.probe, iterations,
-                                                 s.servo_tolerance_px, s.servo_max_step, lower, upper,
-                                                 reuse=None if k == 0 else jac, hold=hold, blind=use.servo,
-                                                 palm=palm)
-            extra.append(q.copy())
-            residuals.append(residual)
-            steps.append(made)
+        def approach_from(start: int, lines: np.ndarray | None, seen: np.ndarray) -> dict:
+            """From a start, with the finger lines its roll showed and the axis seen: the roll, and the palm
+            servoed to each goal along the axis."""
+            path, prefix, q = self._start(start, predecessors)
+            direction = seen if np.isfinite(seen).all() else directions[start]
+            goals = approach_goals(centre, direction, offsets)
+            w2, roll_cosine = None, None
+            if use.roll:
+                w2, roll_cosine = level_roll(q, axis, lines, candidates, s.roll_tolerance)
+                if w2 is not None:
+                    q = np.r_[q[:ROLL], w2, q[ROLL + 1:]]
+            hold = (ROLL,) if w2 is not None else ()
+            extra, residuals, steps, jac, palm = [], [], [], None, None
+            for k, goal in enumerate(goals):
+                iterations = (s.servo_iterations if k == 0 else 2) if use.servo else 1
+                q, residual, made, jac, palm = servo(q, goal, self.jacobians.observe, self.jacobians.probe,
+                                                     iterations, s.servo_tolerance_px, s.servo_max_step, lower,
+                                                     upper, reuse=None if k == 0 else jac, hold=hold,
+                                                     blind=use.servo, palm=palm)
+                extra.append(q.copy())
+                residuals.append(residual)
+                steps.append(made)
+            return {"start": start, "seen": seen, "path": path, "prefix": prefix, "direction": direction,
+                    "goals": goals, "w2": w2, "roll_cosine": roll_cosine, "hold": hold, "extra": extra,
+                    "residuals": residuals, "steps": steps, "jac": jac, "palm": palm}
+
+        # A start from which the servo leaves a goal more than `reach_tolerance_px` away (beyond the arm's
+        # reach along that axis, or the palm lost) gives way to the next best (`nearest_in_reach`)
+        checks = s.axis_checks if use.sweep and use.roll else 1
+        chosen, approaches, checked = nearest_in_reach(
+            usable, lambda left: first_kept(left, cost, look, checks),
+            lambda start, said: approach_from(start, said[0], said[1]), s.reach_tolerance_px,
+            s.reach_checks if use.servo else 0)
+        start, seen, path, prefix = chosen["start"], chosen["seen"], chosen["path"], chosen["prefix"]
+        direction, goals, w2, roll_cosine = chosen["direction"], chosen["goals"], chosen["w2"], chosen["roll_cosine"]
+        hold, extra, residuals, steps = chosen["hold"], chosen["extra"], chosen["residuals"], chosen["steps"]
+        jac, palm, length = chosen["jac"], chosen["palm"], lengths[start]
         carry, carry_path, lift = [], [], None
         if use.carry:
             q_lift = extra[-1]
@@ -497,10 +593,11 @@ class Exp13Planner:
         watched = before_final + 1 if use.axis else before_final
         info = {"policy": "exp13: along the gripper axis" if use.axis else "exp13: to the target's centre",
                 "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]), "start_index": start,
-                "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()),
+                "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()), "avoided_grown": int(avoid_grown.sum()),
                 "approach_cosine": none_if_nan(abs(direction @ axis)), "face_angle": none_if_nan(target.face_angle),
                 "face_offset": none_if_nan(face_offsets(direction[None], axis, target.face_angle)[0]),
-                "axis_checks": checked, "seen_axis_turn_deg": none_if_nan(angle_deg(seen, directions[start])),
+                "axis_checks": checked, "starts_out_of_reach": sum(max(a["residuals"]) > s.reach_tolerance_px for a in approaches),
+                "seen_axis_turn_deg": none_if_nan(angle_deg(seen, directions[start])),
                 "servo_residual_px": [float(r) for r in residuals],
                 "servo_steps": steps, "grown_nodes": len(self.grown),
                 "roll": None if w2 is None else {"w2": w2, "cosine": roll_cosine}, "lift": lift,

@@ -128,6 +128,10 @@ class JacobianSource:
         """The palm centre (scaled) the agent sees after moving to q."""
         return self.prober.observe(np.asarray(q, float))
 
+    def hand(self, q: np.ndarray):
+        """The hand percept (`perception.HandPercept`) the agent sees after moving to q."""
+        return self.prober.hand(np.asarray(q, float))
+
     def finger_line(self, q: np.ndarray) -> np.ndarray:
         """The finger line (scaled (u, v, d)) the agent sees after moving to q."""
         return self.prober.finger_line(np.asarray(q, float))

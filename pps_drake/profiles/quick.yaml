@@ -93,6 +93,8 @@ exp13:
   roll_candidates: 36
   roll_tolerance: 0.05
   axis_checks: 4
+  reach_tolerance_px: 3.0
+  reach_checks: 2
   lift_points_m: [0.05, 0.1]
   lift_iterations: 2
   attempts: 3

@@ -33,6 +33,10 @@ class SmallMoveProber:
     def observe(self, q: np.ndarray) -> np.ndarray:
         return scaled_centers(self._look(q)[0].palm_center, self.scale)
 
+    def hand(self, q: np.ndarray) -> HandPercept:
+        """The hand percept the agent sees at q."""
+        return self._look(q)[0]
+
     def finger_line(self, q: np.ndarray) -> np.ndarray:
         """The finger line the agent sees at q (scaled (u, v, d), `perception.finger_line`)."""
         hand, depth = self._look(q)
