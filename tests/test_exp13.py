@@ -263,13 +263,19 @@ def test_a_path_keeps_off_the_nodes_it_is_told_to_avoid(small_graph):
     assert np.isinf(path_avoiding(graph, np.ones(graph.n_nodes, bool))[0][goal])  # all avoided: unreachable
 
 
+def edge_sweeping_past_its_ends(graph):
+    """An edge (i, j) whose swept area holds pixels that neither end's hand covers, and those pixels."""
+    for i, j in graph.edges:
+        between = graph.swept_edge(i, j)[0] & ~(graph.hand_mask(i) | graph.hand_mask(j))
+        if between.sum() >= 4 and np.isfinite(graph.hand_depth_range[[i, j]]).all():
+            return i, j, between
+    raise AssertionError("the small graph has no such edge")
+
+
 def test_an_edge_that_sweeps_through_the_target_is_avoided_though_both_its_ends_keep_off(small_graph):
     graph = small_graph[0]
     prop = {"mask": "hand", "cell": "mask_and_depth"}
-    for i, j in graph.edges:  # an edge whose swept area holds pixels that neither end's hand covers
-        between = graph.swept_edge(i, j)[0] & ~(graph.hand_mask(i) | graph.hand_mask(j))
-        if between.sum() >= 4 and np.isfinite(graph.hand_depth_range[[i, j]]).all():
-            break
+    i, j, between = edge_sweeping_past_its_ends(graph)
     target = np.zeros(graph.image_shape, bool)
     row, col = np.argwhere(between)[len(np.argwhere(between)) // 2]
     target[row, col] = True
@@ -298,10 +304,7 @@ def test_an_edge_that_sweeps_through_the_target_is_avoided_though_both_its_ends_
 def test_a_move_off_the_graph_bumps_where_its_swept_area_or_its_end_meets_the_target(small_graph):
     graph = small_graph[0]
     prop = {"mask": "hand", "cell": "mask_and_depth"}
-    for i, j in graph.edges:  # a move whose swept area holds pixels that neither end's hand covers
-        between = graph.swept_edge(i, j)[0] & ~(graph.hand_mask(i) | graph.hand_mask(j))
-        if between.sum() >= 4 and np.isfinite(graph.hand_depth_range[[i, j]]).all():
-            break
+    i, j, between = edge_sweeping_past_its_ends(graph)  # a move from i's hand to j's
     start_hand = (graph.hand_mask(i), graph.hand_depth_range[i])
     seen_mask, seen_range = graph.hand_mask(j), graph.hand_depth_range[j]  # the hand seen where the move ends
     depth = graph.hand_depth_range[[i, j]].mean(axis=0)
