@@ -55,7 +55,7 @@ from scipy.sparse.csgraph import dijkstra
 from pps_drake.agent import grasp, reach
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.jacobian import scaled_centers
-from pps_drake.agent.perception import convex_hull_mask, ranges_meet
+from pps_drake.agent.perception import ranges_meet, swept_area
 from pps_drake.agent.policies import Plan
 
 INGREDIENTS = ("servo", "axis", "across", "face", "avoid", "grow", "retry", "roll", "sweep", "silhouette",
@@ -186,13 +186,8 @@ def move_bumps(start_hand: tuple, end_hand: tuple, target_mask: np.ndarray, targ
     `end_hand` (each (mask, depth range)) would meet the target by Exp 4's chosen property: the hand at the
     end, or the area swept on the way (s_ij, the convex hull of both hand masks with their joint depth range,
     section 4.1.1), as `bumping_nodes` and `bumping_edges` judge the graph's own nodes and edges."""
-    (start_mask, start_range), (end_mask, end_range) = start_hand, end_hand
-    end_mask, end_range = np.asarray(end_mask, bool), np.asarray(end_range, float)
-    swept = convex_hull_mask(np.asarray(start_mask, bool) | end_mask)
-    ranges = np.vstack([start_range, end_range])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # the hand seen at neither end
-        swept_range = np.array([np.nanmin(ranges[:, 0]), np.nanmax(ranges[:, 1])])
+    end_mask, end_range = np.asarray(end_hand[0], bool), np.asarray(end_hand[1], float)
+    swept, swept_range = swept_area(*start_hand, end_mask, end_range)
     target_mask = np.asarray(target_mask, bool)
     cells = [reach.cell(bool((m & target_mask).any()), bool(ranges_meet(r, target_range)))
              for m, r in ((end_mask, end_range), (swept, swept_range))]
@@ -449,15 +444,13 @@ class Exp13Planner:
         self.palm = scaled_centers(self.graph.palm_center, self.scale)
         self.directions = gripper_directions(self.graph, self.scale)
         self.lengths = np.linalg.norm(scaled_centers(self.graph.palm_center - self.graph.hand_center, self.scale), axis=1)
+        # the graph node each grown node was reached from (the last node of the path that led to it)
+        self.grown_entries = np.array([path[-1] for path in self.grown.path], int)
 
     def stay_home(self, why: str):
         graph = self.graph
         return Plan(path=[graph.home], n_f=graph.home, info={"policy": f"exp13: {why}: stay home"},
                          target_color=self.target_color)
-
-    def _grown_entries(self) -> np.ndarray:
-        """The graph node each grown node was reached from (the last node of the path that led to it)."""
-        return np.array([path[-1] for path in self.grown.path], int)
 
     def _start(self, start: int, predecessors: np.ndarray) -> tuple[list[int], list[np.ndarray], np.ndarray]:
         """A start's graph path from home (over `predecessors`, so that it keeps off this target), the
@@ -467,7 +460,7 @@ class Exp13Planner:
             return walk_back(predecessors, self.graph.home, start), [], self.graph.q[start]
         k = start - self.graph.n_nodes
         q = np.asarray(self.grown.q[k], float)
-        return walk_back(predecessors, self.graph.home, self._grown_entries()[k]), [q], q
+        return walk_back(predecessors, self.graph.home, self.grown_entries[k]), [q], q
 
     def _hand(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The hand the agent sees at q: its mask and depth range."""
@@ -503,7 +496,7 @@ class Exp13Planner:
         directions = np.vstack([self.directions, np.reshape(self.grown.direction, (-1, 3))])
         usable = np.isfinite(palms).all(axis=1) & np.isfinite(directions).all(axis=1)
         reachable = np.isfinite(distance) & ~avoid
-        entries = self._grown_entries()
+        entries = self.grown_entries
         usable &= np.r_[reachable, reachable[entries]]  # a grown node by the node it was reached from
         # A grown node is reached in one straight move from that node, which no stored percept covers: the
         # agent looks at its hand there, and keeps off a move that Exp 4's property says meets the target.

@@ -33,7 +33,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from pps_drake.agent.perception import SelfColorModel, convex_hull_mask, ranges_meet, unpack_masks
+from pps_drake.agent.perception import SelfColorModel, ranges_meet, swept_area, unpack_masks
 from pps_drake.errors import PpsError
 from pps_drake.fileio import write_atomic
 
@@ -171,11 +171,7 @@ class PPSGraph:
     def swept_edge(self, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
         """s_ij, the area swept moving between n_i and n_j (convex hull of both hand masks), and its depth
         range [min of both minima, max of both maxima] (section 4.1.1)."""
-        mask = convex_hull_mask(self.hand_mask(i) | self.hand_mask(j))
-        ranges = self.hand_depth_range[[i, j]]
-        if np.isnan(ranges).all():  # the hand was seen at neither end
-            return mask, np.array([np.nan, np.nan])
-        return mask, np.array([np.nanmin(ranges[:, 0]), np.nanmax(ranges[:, 1])])
+        return swept_area(self.hand_mask(i), self.hand_depth_range[i], self.hand_mask(j), self.hand_depth_range[j])
 
     def intersecting_nodes(self, mask: np.ndarray, depth_range: np.ndarray, kind: str = "palm") -> dict:
         """For every node at once: does its stored mask meet `mask`, and its depth range meet `depth_range`?

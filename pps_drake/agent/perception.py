@@ -164,6 +164,18 @@ def convex_hull_mask(mask: np.ndarray) -> np.ndarray:
     return out.astype(bool)
 
 
+def swept_area(mask_a: np.ndarray, range_a: np.ndarray, mask_b: np.ndarray,
+               range_b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The area swept moving between two hand percepts (mask, depth range): the convex hull of both masks,
+    and the depth range [min of both minima, max of both maxima]; NaN if the hand was seen at neither end
+    (s_ij, section 4.1.1)."""
+    mask = convex_hull_mask(np.asarray(mask_a, bool) | np.asarray(mask_b, bool))
+    ranges = np.vstack([range_a, range_b]).astype(float)
+    if np.isnan(ranges).all():
+        return mask, np.array([np.nan, np.nan])
+    return mask, np.array([np.nanmin(ranges[:, 0]), np.nanmax(ranges[:, 1])])
+
+
 # ---- the hand ----------------------------------------------------------------------------------------
 @dataclass
 class HandPercept:
