@@ -3,6 +3,7 @@ and the experiment itself on real trials: its attempts, its results and report, 
 import dataclasses
 import json
 import shutil
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -202,14 +203,14 @@ def test_a_start_whose_servo_falls_short_gives_way_to_the_next_else_the_nearest_
         return start, f"look {start}", 1
 
     def approach_from(start, said):
-        return {"start": start, "said": said, "residuals": [0.1, worst[start]]}
+        return SimpleNamespace(start=start, said=said, residuals=[0.1, worst[start]])
 
     chosen, tried, looks = approach.nearest_in_reach(usable, pick, approach_from, 3.0, 2)
-    assert chosen["start"] == 1 and [a["start"] for a in tried] == [0, 1] and looks == 2  # 0 fell short
+    assert chosen.start == 1 and [a.start for a in tried] == [0, 1] and looks == 2  # 0 fell short
     chosen, tried, _ = approach.nearest_in_reach(usable, pick, approach_from, 1.0, 2)
-    assert chosen["start"] == 1 and len(tried) == 3  # 0, 1 and 2 fall short: the nearest of them is kept
-    assert approach.nearest_in_reach(usable, pick, approach_from, 1.0, 0)[0]["start"] == 0  # no checks
-    assert approach.nearest_in_reach(usable, pick, approach_from, 1.0, 9)[0]["start"] == 3
+    assert chosen.start == 1 and len(tried) == 3  # 0, 1 and 2 fall short: the nearest of them is kept
+    assert approach.nearest_in_reach(usable, pick, approach_from, 1.0, 0)[0].start == 0  # no checks
+    assert approach.nearest_in_reach(usable, pick, approach_from, 1.0, 9)[0].start == 3
     only = np.zeros(5, bool)
     only[2] = True
     assert len(approach.nearest_in_reach(only, pick, approach_from, 1.0, 9)[1]) == 1  # none left to try
@@ -463,6 +464,8 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
         e13 = config.exp13
         assert 1 <= a["info"]["axis_checks"] <= e13.axis_checks * (e13.reach_checks + 1)
         assert 0 <= a["info"]["starts_out_of_reach"] <= e13.reach_checks + 1
+        # the plan's waypoints off the graph: a grown node's own, then the goals'
+        assert len(a["extra"]) == (a["info"]["start"] == "grown node") + len(a["info"]["servo_steps"])
         assert np.linalg.norm(a["info"]["pre_grasp"]["direction"]) == pytest.approx(1.0)
     assert set(e["ablation"]) == {"placements", "all_on", *approach.INGREDIENTS}
     assert e["ablation"]["retry"]["attempts_per_trial"] == 1.0

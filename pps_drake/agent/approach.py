@@ -378,9 +378,9 @@ def first_kept(usable: np.ndarray, cost: np.ndarray, look: Callable[[int], tuple
 def nearest_in_reach(usable: np.ndarray, pick: Callable[[np.ndarray], tuple], approach: Callable[[int, tuple], dict],
                      tolerance: float, checks: int) -> tuple[dict, list[dict], int]:
     """Starts picked in turn from those still usable (`pick(usable)` returns (start, what its look said, the
-    looks made), as `first_kept`), each approached (`approach(start, said)` returns a dict with the servo's
-    "residuals" at its goals), until one leaves none of them more than `tolerance` away, `checks` more have
-    been tried, or no start is left. The approach kept is the one that came nearest (the least largest
+    looks made), as `first_kept`), each approached (`approach(start, said)` returns an `Approach`, or
+    anything with the servo's `residuals` at its goals), until one leaves none of them more than `tolerance`
+    away, `checks` more have been tried, or no start is left. The approach kept is the one that came nearest (the least largest
     residual; the earlier of equals).
 
     Returns (that approach, every approach tried, the looks made)."""
@@ -391,8 +391,30 @@ def nearest_in_reach(usable: np.ndarray, pick: Callable[[np.ndarray], tuple], ap
         looks += looked
         tried.append(approach(start, said))
         usable[start] = False
-        if max(tried[-1]["residuals"]) <= tolerance or len(tried) > checks or not usable.any():
-            return min(tried, key=lambda a: max(a["residuals"])), tried, looks
+        if max(tried[-1].residuals) <= tolerance or len(tried) > checks or not usable.any():
+            return min(tried, key=lambda a: max(a.residuals)), tried, looks
+
+
+@dataclass
+class Approach:
+    """An approach planned from one start: its graph path and the waypoints off the graph before the servo
+    (a grown node's own q), the axis seen by rolling and the direction taken, the roll (w2, its |C(f, o)|,
+    the joints held), the palm's goals along the axis, and for each goal the servo's end (`extra`), its
+    remaining distance and its steps; the last J-hat and the palm seen or predicted at the end."""
+    start: int
+    seen: np.ndarray
+    path: list
+    prefix: list
+    direction: np.ndarray
+    goals: np.ndarray
+    w2: float | None
+    roll_cosine: float | None
+    hold: tuple
+    extra: list
+    residuals: list
+    steps: list
+    jac: np.ndarray | None
+    palm: np.ndarray | None
 
 
 @dataclass
@@ -467,17 +489,14 @@ class Exp13Planner:
         hand = self.jacobians.hand(q)
         return hand.hand_mask, hand.hand_depth_range
 
-    def _keeps_wishes(self, start: int, seen: np.ndarray, axis: np.ndarray, face_angle: float,
-                      across: np.ndarray | None, facing: np.ndarray | None) -> bool:
-        """Whether the axis seen at a start still meets the wishes (across, facing) that its stored gripper
-        vector met; True if no axis was seen."""
+    @staticmethod
+    def _keeps_wishes(start: int, seen: np.ndarray, wishes: list) -> bool:
+        """Whether the axis seen at a start still meets every wish that its stored gripper vector met; True if
+        no axis was seen. `wishes`: (which starts met the wish, or None if it is off; a test of a start and
+        an axis) pairs."""
         if not np.isfinite(seen).all():
             return True
-        s = self.settings
-        if across is not None and across[start] and not abs(seen @ axis) < s.across_cosine:
-            return False
-        return not (facing is not None and facing[start]
-                    and not face_offsets(seen[None], axis, face_angle)[0] < s.face_tolerance_deg)
+        return all(test(start, seen) for met, test in wishes if met is not None and met[start])
 
     def choose(self, objects):
         graph, s, use = self.graph, self.settings, self.ingredients
@@ -519,6 +538,8 @@ class Exp13Planner:
             across = cosines < s.across_cosine if use.across else None
             facing = faces < s.face_tolerance_deg if use.face else None
         usable = preferred(usable, across, facing, untried)
+        wishes = [(across, lambda k, g: abs(g @ axis) < s.across_cosine),
+                  (facing, lambda k, g: face_offsets(g[None], axis, target.face_angle)[0] < s.face_tolerance_deg)]
         # A short gripper vector (the hand seen end-on) gives an unreliable axis: such a start pays for it.
         lengths = np.concatenate([self.lengths, np.reshape(self.grown.length, -1)])
         cost = (np.linalg.norm(palms - (centre[None] - offsets[0] * directions), axis=1)
@@ -531,9 +552,9 @@ class Exp13Planner:
             lines = (roll_lines(self._start(start, predecessors)[2], self.jacobians.finger_line, candidates)
                      if use.roll else None)
             seen = roll_axis(lines, directions[start]) if use.sweep and use.roll else np.full(3, np.nan)
-            return lines, seen, self._keeps_wishes(start, seen, axis, target.face_angle, across, facing)
+            return lines, seen, self._keeps_wishes(start, seen, wishes)
 
-        def approach_from(start: int, lines: np.ndarray | None, seen: np.ndarray) -> dict:
+        def approach_from(start: int, lines: np.ndarray | None, seen: np.ndarray) -> Approach:
             """From a start, with the finger lines its roll showed and the axis seen: the roll, and the palm
             servoed to each goal along the axis."""
             path, prefix, q = self._start(start, predecessors)
@@ -555,9 +576,8 @@ class Exp13Planner:
                 extra.append(q.copy())
                 residuals.append(residual)
                 steps.append(made)
-            return {"start": start, "seen": seen, "path": path, "prefix": prefix, "direction": direction,
-                    "goals": goals, "w2": w2, "roll_cosine": roll_cosine, "hold": hold, "extra": extra,
-                    "residuals": residuals, "steps": steps, "jac": jac, "palm": palm}
+            return Approach(start, seen, path, prefix, direction, goals, w2, roll_cosine, hold, extra, residuals,
+                            steps, jac, palm)
 
         # A start from which the servo leaves a goal more than `reach_tolerance_px` away (beyond the arm's
         # reach along that axis, or the palm lost) gives way to the next best (`nearest_in_reach`)
@@ -566,17 +586,16 @@ class Exp13Planner:
             usable, lambda left: first_kept(left, cost, look, checks),
             lambda start, said: approach_from(start, said[0], said[1]), s.reach_tolerance_px,
             s.reach_checks if use.servo else 0)
-        start, seen, path, prefix = chosen["start"], chosen["seen"], chosen["path"], chosen["prefix"]
-        direction, goals, w2, roll_cosine = chosen["direction"], chosen["goals"], chosen["w2"], chosen["roll_cosine"]
-        hold, extra, residuals, steps = chosen["hold"], chosen["extra"], chosen["residuals"], chosen["steps"]
-        jac, palm, length = chosen["jac"], chosen["palm"], lengths[start]
+        start, path, prefix, direction, w2, extra = (chosen.start, chosen.path, chosen.prefix, chosen.direction,
+                                                     chosen.w2, chosen.extra)
+        jac, palm = chosen.jac, chosen.palm
         carry, carry_path, lift = [], [], None
         if use.carry:
             q_lift = extra[-1]
             for height in np.asarray(s.lift_points_m, float) * self.scale:
                 q_lift, residual, _, jac, palm = servo(q_lift, centre + height * TOWARD_CAMERA, self.jacobians.observe,
                                                        self.jacobians.probe, s.lift_iterations, s.servo_tolerance_px,
-                                                       s.servo_max_step, lower, upper, reuse=jac, hold=hold,
+                                                       s.servo_max_step, lower, upper, reuse=jac, hold=chosen.hold,
                                                        blind=use.servo, palm=palm)
                 carry.append(q_lift.copy())
             carry_path = carry_route(graph, self.palm, carry[-1], centre, TOWARD_CAMERA, height)
@@ -589,13 +608,14 @@ class Exp13Planner:
                 "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()), "avoided_grown": int(avoid_grown.sum()),
                 "approach_cosine": none_if_nan(abs(direction @ axis)), "face_angle": none_if_nan(target.face_angle),
                 "face_offset": none_if_nan(face_offsets(direction[None], axis, target.face_angle)[0]),
-                "axis_checks": checked, "starts_out_of_reach": sum(max(a["residuals"]) > s.reach_tolerance_px for a in approaches),
-                "seen_axis_turn_deg": none_if_nan(angle_deg(seen, directions[start])),
-                "servo_residual_px": [float(r) for r in residuals],
-                "servo_steps": steps, "grown_nodes": len(self.grown),
-                "roll": None if w2 is None else {"w2": w2, "cosine": roll_cosine}, "lift": lift,
-                "pre_grasp": {"q": extra[0].tolist(), "palm": goals[0].tolist(), "direction": direction.tolist(),
-                              "length": float(length), "path": [int(n) for n in path], "waypoint": before_final + 1}}
+                "axis_checks": checked, "starts_out_of_reach": sum(max(a.residuals) > s.reach_tolerance_px for a in approaches),
+                "seen_axis_turn_deg": none_if_nan(angle_deg(chosen.seen, directions[start])),
+                "servo_residual_px": [float(r) for r in chosen.residuals],
+                "servo_steps": chosen.steps, "grown_nodes": len(self.grown),
+                "roll": None if w2 is None else {"w2": w2, "cosine": chosen.roll_cosine}, "lift": lift,
+                "pre_grasp": {"q": extra[0].tolist(), "palm": chosen.goals[0].tolist(), "direction": direction.tolist(),
+                              "length": float(lengths[start]), "path": [int(n) for n in path],
+                              "waypoint": before_final + 1}}
         # w2 set at every waypoint, as Exp 12 sets it: no sudden roll near the target
         return Plan(path=[int(n) for n in path], n_f=int(path[-1]), extra=prefix + extra, q_f_star=extra[-1],
                          w2=w2, info=info, target_color=self.target_color, watch_until=watched,
