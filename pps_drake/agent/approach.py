@@ -375,13 +375,14 @@ def first_kept(usable: np.ndarray, cost: np.ndarray, look: Callable[[int], tuple
     return *seen[0], len(seen)
 
 
-def nearest_in_reach(usable: np.ndarray, pick: Callable[[np.ndarray], tuple], approach: Callable[[int, tuple], dict],
-                     tolerance: float, checks: int) -> tuple[dict, list[dict], int]:
+def nearest_in_reach(usable: np.ndarray, pick: Callable[[np.ndarray], tuple],
+                     approach: Callable[[int, tuple], Approach], tolerance: float,
+                     checks: int) -> tuple[Approach, list[Approach], int]:
     """Starts picked in turn from those still usable (`pick(usable)` returns (start, what its look said, the
     looks made), as `first_kept`), each approached (`approach(start, said)` returns an `Approach`, or
     anything with the servo's `residuals` at its goals), until one leaves none of them more than `tolerance`
-    away, `checks` more have been tried, or no start is left. The approach kept is the one that came nearest (the least largest
-    residual; the earlier of equals).
+    away, `checks` more have been tried, or no start is left. The approach kept is the one that came nearest
+    (the least largest residual; the earlier of equals).
 
     Returns (that approach, every approach tried, the looks made)."""
     usable = np.asarray(usable, bool).copy()
