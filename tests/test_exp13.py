@@ -302,6 +302,24 @@ def test_an_edge_that_sweeps_through_the_target_is_avoided_though_both_its_ends_
     assert not approach.bumping_edges(graph, target, depth, prop, skip=skip)[index]  # avoided with its node
 
 
+def test_the_hand_at_a_configuration_is_looked_at_once_and_is_what_a_look_sees(small_graph):
+    from pps_drake.sim import probe
+    from pps_drake.sim.probe import SmallMoveProber
+    graph, _, config = small_graph
+    prober = SmallMoveProber(config, graph.self_model, 300.0)
+    q = graph.q[graph.home]
+    first = prober.hand(q)
+    again = prober.hand(np.array(q.tolist()))  # the same angles, as a grown node's list gives them back
+    assert prober.frames == 1 and again is first
+    looked = prober._look(q)[0]
+    np.testing.assert_array_equal(first.hand_mask, looked.hand_mask)
+    np.testing.assert_array_equal(first.hand_depth_range, looked.hand_depth_range)
+    for k in range(probe.HAND_CACHE - 1):  # full: the oldest (q's) gives way
+        prober._hands[bytes([k % 256, k // 256])] = first
+    prober.hand(q + 0.01)
+    assert len(prober._hands) == probe.HAND_CACHE and q.tobytes() not in prober._hands
+
+
 def test_a_move_off_the_graph_bumps_where_its_swept_area_or_its_end_meets_the_target(small_graph):
     graph = small_graph[0]
     prop = {"mask": "hand", "cell": "mask_and_depth"}

@@ -13,6 +13,8 @@ from pps_drake.agent.perception import HandPercept, SelfColorModel, finger_line,
 from pps_drake.config import RunConfig
 from pps_drake.sim.world import build_world
 
+HAND_CACHE = 4096  # hand percepts kept by `SmallMoveProber.hand` (a grown node's each; about 20 kB apiece)
+
 
 class SmallMoveProber:
     """Makes the probing moves in the kinematic world (with the marker) and perceives the palm centre."""
@@ -22,6 +24,7 @@ class SmallMoveProber:
         self.context = self.world.create_context()
         self.model, self.perception, self.scale = self_model, config.perception, scale
         self.frames = 0
+        self._hands: dict[bytes, HandPercept] = {}  # the hand seen at q, which nothing here changes
 
     def _look(self, q: np.ndarray) -> tuple[HandPercept, np.ndarray]:
         self.world.place(self.context, q)
@@ -34,8 +37,14 @@ class SmallMoveProber:
         return scaled_centers(self._look(q)[0].palm_center, self.scale)
 
     def hand(self, q: np.ndarray) -> HandPercept:
-        """The hand percept the agent sees at q."""
-        return self._look(q)[0]
+        """The hand percept the agent sees at q. This world holds no blocks, so it depends on q alone: it is
+        looked at once per q (Exp 13 asks again for every grown node at every attempt), `HAND_CACHE` at most."""
+        key = np.asarray(q, float).tobytes()
+        if key not in self._hands:
+            if len(self._hands) >= HAND_CACHE:
+                del self._hands[next(iter(self._hands))]  # the oldest
+            self._hands[key] = self._look(q)[0]
+        return self._hands[key]
 
     def finger_line(self, q: np.ndarray) -> np.ndarray:
         """The finger line the agent sees at q (scaled (u, v, d), `perception.finger_line`)."""
