@@ -204,7 +204,7 @@ class Exp13Settings:
     # centre (m; servoed, `lift_iterations` steps at most each), and carried home over nodes at least that high.
     lift_points_m: list[float] = field(default_factory=lambda: [0.05, 0.1])
     lift_iterations: int = 2
-    attempts: int = 3  # per placement, the first included: a detected miss or bump is tried again
+    attempts: int = 5  # per placement, the first included: a detected miss or bump is tried again
     wave: int = 8  # attempts run in waves: nodes grown in a wave are there for the waves after it
     ablation_placements: int = 10  # the first this many placements (at most all) run with each ingredient off
 

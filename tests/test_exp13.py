@@ -392,6 +392,24 @@ def test_where_the_hand_is_out_of_view_at_home_a_target_seen_there_lies_where_it
     assert score(record, 0.6, 20.0, "red", graph)["agent"] == "grasp"  # Exps 8-12 judge as the paper does
 
 
+def test_a_hand_shut_on_nothing_at_home_has_dropped_the_block_out_of_view(small_graph):
+    graph = small_graph[0]
+    stored = np.isfinite(graph.hand_depth_range).all(axis=1)
+    out_of_view = int(np.flatnonzero(~stored)[0])  # standing for home, where the hand is out of view
+    dropped = {"apertures": [100.0, 100.0, 47.0, 47.0, 0.1], "commanded_aperture": 100.0, "ious": [0.1],
+               "return_nodes": [*map(int, np.flatnonzero(stored)[:2]), out_of_view],
+               "return_hand_meets": [True, True, False], "return_target_seen": [True, True, False],
+               "reflex_active_truth": True, "return_held_truth": [True, True, False],
+               "ground_truth": {"red": {"robot_contact": True, "moved": True}}}
+    verdict = score(dropped, 0.6, 20.0, "red", graph)
+    assert verdict["agent"] == verdict["truth"] == "weak_grasp"  # held on the way, not at home
+    held = {**dropped, "apertures": [100.0, 100.0, 47.0, 47.0, 46.5], "return_held_truth": [True] * 3}
+    assert score(held, 0.6, 20.0, "red", graph)["agent"] == "grasp"  # the fingers stopped at the block's width
+    assert score({**dropped, "return_target_seen": None}, 0.6, 20.0, "red", graph)["agent"] == "grasp"  # Exps 8-12
+    in_view = {**dropped, "return_nodes": list(map(int, np.flatnonzero(stored)[:3]))}  # the hand seen at "home"
+    assert score(in_view, 0.6, 20.0, "red", graph)["agent"] == "grasp"  # there its own check decides (unseen: not counted)
+
+
 def test_each_ingredient_can_be_switched_off_alone():
     for name in approach.INGREDIENTS:
         off = Ingredients().without(name)

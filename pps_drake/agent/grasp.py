@@ -22,6 +22,9 @@ VECTORS = ("g_p", "g_f", "m_pf", "m_pt", "m_ft", "o")  # eq. 14
 PAIRS = tuple(combinations(VECTORS, 2))
 COSINE_LEVELS = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
 W2 = 6  # index of the last wrist joint in q
+# Fingers that the reflex closes on nothing close all the way (0 %); on a block they stop at its width. A
+# hand's aperture under this (percent) holds nothing.
+EMPTY_HAND_PERCENT = 5.0
 
 
 # ---- Experiment 8: what happened, from the agent's senses -------------------------------------------------
@@ -65,14 +68,17 @@ def stored_hand_seen(graph: PPSGraph, nodes: list[int]) -> np.ndarray:
 
 
 def seen_at_home(held_at: np.ndarray, known: np.ndarray, hand_stored: np.ndarray,
-                 target_seen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                 target_seen: np.ndarray, home_aperture: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Exp 13's way home ends at home. Where the hand is out of the camera's view there (the graph keeps
     no hand percept for home: `hand_stored` False at the last node), a block held in it is out of view
-    with it, so a target seen there (at least `min_object_pixels`) lies where it fell: the home node then
-    counts, as not holding it. Per node of the return, home last: `held_at`, the hand-meets-object check;
-    `known`, the nodes that count; `target_seen`. Returns (held_at, known)."""
+    with it, so a target seen there (at least `min_object_pixels`) lies where it fell, and a hand whose
+    aperture there (`home_aperture`, proprioception) is under `EMPTY_HAND_PERCENT` has shut on nothing, the
+    block having fallen out of view: the home node then counts, as not holding it. Per node of the
+    return, home last: `held_at`, the hand-meets-object check; `known`, the nodes that count;
+    `target_seen`. Returns (held_at, known)."""
     held_at, known = np.asarray(held_at, bool).copy(), np.asarray(known, bool).copy()
-    if len(held_at) and not bool(np.asarray(hand_stored, bool)[-1]) and bool(np.asarray(target_seen, bool)[-1]):
+    empty = home_aperture is not None and home_aperture < EMPTY_HAND_PERCENT
+    if len(held_at) and not bool(np.asarray(hand_stored, bool)[-1]) and (bool(np.asarray(target_seen, bool)[-1]) or empty):
         held_at[-1], known[-1] = False, True
     return held_at, known
 
