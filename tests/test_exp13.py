@@ -406,8 +406,10 @@ def test_a_hand_shut_on_nothing_at_home_has_dropped_the_block_out_of_view(small_
     held = {**dropped, "apertures": [100.0, 100.0, 47.0, 47.0, 46.5], "return_held_truth": [True] * 3}
     assert score(held, 0.6, 20.0, "red", graph)["agent"] == "grasp"  # the fingers stopped at the block's width
     assert score({**dropped, "return_target_seen": None}, 0.6, 20.0, "red", graph)["agent"] == "grasp"  # Exps 8-12
-    in_view = {**dropped, "return_nodes": list(map(int, np.flatnonzero(stored)[:3]))}  # the hand seen at "home"
-    assert score(in_view, 0.6, 20.0, "red", graph)["agent"] == "grasp"  # there its own check decides (unseen: not counted)
+    in_view = {**dropped, "return_nodes": list(map(int, np.flatnonzero(stored)[:3])),  # the hand seen at "home"
+               "return_hand_meets": [True, True, True], "return_target_seen": [True, True, True]}
+    assert score(in_view, 0.6, 20.0, "red", graph)["agent"] == "weak_grasp"  # shut, though the block meets its image
+    assert score({**in_view, "apertures": held["apertures"]}, 0.6, 20.0, "red", graph)["agent"] == "grasp"
 
 
 def test_each_ingredient_can_be_switched_off_alone():

@@ -68,17 +68,24 @@ def stored_hand_seen(graph: PPSGraph, nodes: list[int]) -> np.ndarray:
 
 
 def seen_at_home(held_at: np.ndarray, known: np.ndarray, hand_stored: np.ndarray,
-                 target_seen: np.ndarray, home_aperture: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                 target_seen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Exp 13's way home ends at home. Where the hand is out of the camera's view there (the graph keeps
     no hand percept for home: `hand_stored` False at the last node), a block held in it is out of view
-    with it, so a target seen there (at least `min_object_pixels`) lies where it fell, and a hand whose
-    aperture there (`home_aperture`, proprioception) is under `EMPTY_HAND_PERCENT` has shut on nothing, the
-    block having fallen out of view: the home node then counts, as not holding it. Per node of the
-    return, home last: `held_at`, the hand-meets-object check; `known`, the nodes that count;
-    `target_seen`. Returns (held_at, known)."""
+    with it, so a target seen there (at least `min_object_pixels`) lies where it fell: the home node then
+    counts, as not holding it. Per node of the return, home last: `held_at`, the hand-meets-object check;
+    `known`, the nodes that count; `target_seen`. Returns (held_at, known)."""
     held_at, known = np.asarray(held_at, bool).copy(), np.asarray(known, bool).copy()
-    empty = home_aperture is not None and home_aperture < EMPTY_HAND_PERCENT
-    if len(held_at) and not bool(np.asarray(hand_stored, bool)[-1]) and (bool(np.asarray(target_seen, bool)[-1]) or empty):
+    if len(held_at) and not bool(np.asarray(hand_stored, bool)[-1]) and bool(np.asarray(target_seen, bool)[-1]):
+        held_at[-1], known[-1] = False, True
+    return held_at, known
+
+
+def shut_at_home(held_at: np.ndarray, known: np.ndarray, home_aperture: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exp 13: a hand whose aperture at home (proprioception, percent) is under `EMPTY_HAND_PERCENT` has
+    shut on nothing, whatever the camera shows there (the block fell out of view, or lies where the hand's
+    image is): the home node (the last) then counts, as not holding it. Returns (held_at, known)."""
+    held_at, known = np.asarray(held_at, bool).copy(), np.asarray(known, bool).copy()
+    if len(held_at) and home_aperture < EMPTY_HAND_PERCENT:
         held_at[-1], known[-1] = False, True
     return held_at, known
 
