@@ -392,7 +392,7 @@ def test_where_the_hand_is_out_of_view_at_home_a_target_seen_there_lies_where_it
     assert score(record, 0.6, 20.0, "red", graph)["agent"] == "grasp"  # Exps 8-12 judge as the paper does
 
 
-def test_a_hand_shut_on_nothing_at_home_has_dropped_the_block_out_of_view(small_graph):
+def test_a_hand_shut_on_nothing_at_home_holds_nothing_wherever_the_block_lies(small_graph):
     graph = small_graph[0]
     stored = np.isfinite(graph.hand_depth_range).all(axis=1)
     out_of_view = int(np.flatnonzero(~stored)[0])  # standing for home, where the hand is out of view
