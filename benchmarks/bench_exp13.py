@@ -10,10 +10,21 @@ also run as the paper's agent judges a change (turning home at its own hand in f
 running again past it: `Plan.past_own_hand` off), for the speed-up of judging it past the hand. After
 one trial of each that builds the worlds, it prints the median wall times, their ratios to Exp 12's, the
 median planning time of a first attempt, and how many outcomes match the run's.
+
+    python benchmarks/bench_exp13.py RUN_DIR --base COMMIT [--base-run BASE_DIR]
+
+measures the same twice, one after the other, each in its own process: with the code at COMMIT
+(`git archive` into a temporary folder, first on the path) on BASE_DIR (a folder that code made, if its
+config differs; RUN_DIR by default), then with this checkout on RUN_DIR; it prints both and the speed-up of
+each median (COMMIT's time over this checkout's).
 """
 import argparse
 import dataclasses
 import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -61,7 +72,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path)
     parser.add_argument("--placements", type=int, default=10)
+    parser.add_argument("--base", help="an older commit to measure against, in the same run")
+    parser.add_argument("--base-run", type=Path, help="with --base: the folder that commit's code made")
     args = parser.parse_args()
+    if args.base:
+        return against_base(args)
     quiet_drake()
     config = load_run_config_text((args.run / "config.yaml").read_text())
     graph = PPSGraph.load(args.run / "graph.npz")
@@ -109,15 +124,35 @@ def main() -> None:
             total += wall
         per_placement.append(total)
     median12, median13 = float(np.median(exp12_times)), float(np.median(exp13_times))
-    print(json.dumps({"placements": len(placements),
+    import pps_drake
+    print(json.dumps({"code": str(Path(pps_drake.__file__).parent), "placements": len(placements),
                       "exp12_trial_median_s": round(median12, 3), "exp13_first_attempt_median_s": round(median13, 3),
                       "ratio_first_attempt": round(median13 / median12, 2),
                       "exp13_first_attempt_paper_change_median_s": round(float(np.median(paper_change_times)), 3),
                       "speed_up_judging_change_past_the_hand": round(float(np.median(paper_change_times)) / median13, 2),
                       "exp13_planning_median_s": round(float(np.median(TimedExp13Choice.planning)), 3),
-                      "exp13_placement_median_s (all attempts)": round(float(np.median(per_placement)), 3),
+                      "exp13_placement_median_s": round(float(np.median(per_placement)), 3),
                       "ratio_placement": round(float(np.median(per_placement)) / median12, 2),
                       "exp12_outcomes_as_in_the_run": same12, "exp13_first_outcomes_as_in_the_run": same13}, indent=2))
+
+
+
+def against_base(args) -> None:
+    """This benchmark with the code at `args.base`, then with this checkout, each in a child process."""
+    import base_code
+    base = base_code.extract(args.base, Path(tempfile.mkdtemp(prefix="bench-exp13-")) / "base")
+    runs = {}
+    for name, path, run in (("base", base, args.base_run or args.run), ("now", base_code.REPO, args.run)):
+        child = [sys.executable, __file__, str(run), "--placements", str(args.placements)]
+        out = subprocess.run(child, check=True, capture_output=True, text=True,
+                             env={**os.environ, "PYTHONPATH": str(path)}).stdout
+        runs[name] = json.loads(out)
+        if not runs[name]["code"].startswith(str(path)):
+            sys.exit(f"the {name} run imported {runs[name]['code']}, not the code under {path}")
+    medians = [k for k, v in runs["now"].items() if k.endswith("_s") and isinstance(v, float)]
+    print(json.dumps({"base": args.base, "base_run_dir": str(args.base_run or args.run), "run_dir": str(args.run),
+                      "base_run": runs["base"], "this_checkout": runs["now"],
+                      "speed_up": {k: round(runs["base"][k] / runs["now"][k], 2) for k in medians}}, indent=2))
 
 
 if __name__ == "__main__":

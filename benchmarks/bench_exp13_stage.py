@@ -18,7 +18,9 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+import base_code
+
+REPO = base_code.REPO
 
 
 def config(placements: int, ablation: int):
@@ -73,10 +75,7 @@ def main() -> int:
     from pps_drake.experiments.babble import babble
     work = Path(tempfile.mkdtemp(prefix="bench-exp13-stage-"))
     babble(config(args.placements, args.ablation), work / "graph.npz")
-    base = work / "base"
-    base.mkdir()
-    archive = subprocess.run(["git", "-C", str(REPO), "archive", args.base], check=True, capture_output=True).stdout
-    subprocess.run(["tar", "-x", "-C", str(base)], input=archive, check=True)
+    base = base_code.extract(args.base, work / "base")
     runs = {}
     for name, path in (("base", str(base)), ("now", str(REPO))):
         out = work / f"{name}.json"

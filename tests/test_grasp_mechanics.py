@@ -13,7 +13,9 @@ from pps_drake.agent.policies import Plan
 from pps_drake.experiments.grasp_experiments import score
 from pps_drake.experiments.trial_world import TrialWorld
 from pps_drake.sim.models import block_pose_on_table
+from pps_drake.sim.palmar import PAD_BODIES
 from pps_drake.sim.scene_ik import palm_inverse_kinematics
+from pps_drake.sim.world import follow_path
 
 X, Y = 0.72, 0.12  # a spot on the table the arm reaches with the gripper pointing down
 
@@ -116,3 +118,31 @@ def test_without_the_reflex_the_same_approach_passes_around_the_block(small_grap
     assert not result["activated"] and not result["activated_truth"]
     assert not record["ground_truth"]["red"]["moved"]  # the open fingers came down on either side of it
     assert result["agent"] == "miss" and result["truth"] == "miss"
+
+
+def test_a_hand_closed_on_the_block_ends_its_move_there_with_closed_drop(small_graph, runner):
+    """Exp 13's final motion aims past the block's centre: the closed hand holding the block cannot get
+    there. With `closed_drop` the move ends once the hand has closed and is still, holding the block;
+    without it the agent waits for its settle timeout."""
+    graph, _, config = small_graph
+    world, simulator, context = runner.world, runner.simulator, runner.context
+    top = config.world.scene.table_top_z
+    plan = top_down_approach(runner, graph, config)
+    q_deep = palm_inverse_kinematics(runner.truth, [X, Y, top + 0.045], plan.extra[1], finger_axis=[0, 1, 0])
+    assert q_deep is not None
+    poses = {"red": block_pose_on_table(config.world.scene, X, Y)}
+    took, held = {}, {}
+    for drop in (None, 20.0):
+        world.reset(context, graph.q[graph.home], 100.0, poses)
+        context.SetTime(0.0)
+        simulator.Initialize()
+        for q in (graph.q[plan.path[1]], plan.extra[0]):
+            assert follow_path(world, simulator, np.r_[q, 100.0][None])
+        start = context.get_time()
+        assert follow_path(world, simulator, np.r_[q_deep, 100.0][None], closed_drop=drop)
+        took[drop] = context.get_time() - start
+        monitor = world.contact_monitor
+        held[drop] = set(PAD_BODIES) <= monitor.touching(monitor.GetMyContextFromRoot(context)).get("red", set())
+    assert took[None] >= config.world.agent.settle_timeout  # blocked: only the timeout ends the move
+    assert took[20.0] < took[None] - 1.0, took
+    assert held[None] and held[20.0], (took, held)

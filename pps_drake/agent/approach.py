@@ -549,11 +549,17 @@ class Exp13Planner:
         candidates = np.linspace(lower[ROLL], upper[ROLL], s.roll_candidates)
         # The start's axis seen by rolling its wrist: a start whose seen axis fails a wish that its stored
         # gripper vector met gives way to the next best, `axis_checks` at most (else the first is kept).
+        # A start is looked at once: when a start out of reach gives way, the next pick looks again at
+        # those it passed over, and what the agent saw there has not changed.
+        looks: dict[int, tuple] = {}
+
         def look(start: int) -> tuple[np.ndarray | None, np.ndarray, bool]:
-            lines = (roll_lines(self._start(start, predecessors)[2], self.jacobians.finger_line, candidates)
-                     if use.roll else None)
-            seen = roll_axis(lines, directions[start]) if use.sweep and use.roll else np.full(3, np.nan)
-            return lines, seen, self._keeps_wishes(start, seen, wishes)
+            if start not in looks:
+                lines = (roll_lines(self._start(start, predecessors)[2], self.jacobians.finger_line, candidates)
+                         if use.roll else None)
+                seen = roll_axis(lines, directions[start]) if use.sweep and use.roll else np.full(3, np.nan)
+                looks[start] = (lines, seen, self._keeps_wishes(start, seen, wishes))
+            return looks[start]
 
         def approach_from(start: int, lines: np.ndarray | None, seen: np.ndarray) -> Approach:
             """From a start, with the finger lines its roll showed and the axis seen: the roll, and the palm

@@ -21,6 +21,8 @@ from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
 from pps_drake.config import N_COMMAND, AgentSettings
 
+CLOSED_STILL_PERCENT = 1.0  # aperture % per update: fingers that closed unbidden have stopped on what they hold
+
 
 @dataclass
 class Percept:
@@ -47,6 +49,7 @@ class PathState:
     waited: float = 0.0
     previous: np.ndarray = field(default_factory=lambda: np.full(N_COMMAND, np.nan))
     done: bool = True
+    closed_drop: float | None = None  # end a waypoint once the hand has closed this far (%) unbidden
 
     def __deepcopy__(self, memo):
         # Drake clones abstract state at every update; the path arrays are never mutated in place.
@@ -76,8 +79,11 @@ class Agent(LeafSystem):
         command = np.asarray(command, float).copy()
         self._set(context, PathState(start=command, command=command))
 
-    def set_path(self, context, waypoints: np.ndarray, observe: np.ndarray | None = None) -> None:
-        """Follow `waypoints` (k, 8) from the current command; observe marks the nodes to take percepts at."""
+    def set_path(self, context, waypoints: np.ndarray, observe: np.ndarray | None = None,
+                 closed_drop: float | None = None) -> None:
+        """Follow `waypoints` (k, 8) from the current command; observe marks the nodes to take percepts at.
+        With `closed_drop` (%), a waypoint also ends once the hand has closed unbidden, its aperture that
+        much below the command, and the arm and fingers are still: what the hand holds stops it there."""
         waypoints = np.atleast_2d(np.asarray(waypoints, float))
         if waypoints.ndim != 2 or waypoints.shape[1] != N_COMMAND or not np.all(np.isfinite(waypoints)):
             raise ValueError(f"a path is a (k, {N_COMMAND}) array of finite joint angles + aperture, "
@@ -87,7 +93,7 @@ class Agent(LeafSystem):
             raise ValueError(f"observe needs one flag per waypoint ({len(waypoints)}), not {observe.shape}")
         current = self.state(context).command
         self._set(context, PathState(path=waypoints, observe=observe, start=current.copy(),
-                                     command=current.copy(), done=len(waypoints) == 0))
+                                     command=current.copy(), done=len(waypoints) == 0, closed_drop=closed_drop))
 
     def state(self, context) -> PathState:
         return context.get_abstract_state(self._state).get_value()
@@ -126,7 +132,9 @@ class Agent(LeafSystem):
         near = float(np.max(np.abs(measured[:7] - target[:7]))) < tolerance
         still = bool(np.all(np.abs(measured[:7] - s.previous[:7]) < tolerance))
         timed_out = s.waited >= self.settings.settle_timeout
-        if not ((near and still) or timed_out):
+        held = (s.closed_drop is not None and still and measured[7] < target[7] - s.closed_drop
+                and abs(measured[7] - s.previous[7]) < CLOSED_STILL_PERCENT)
+        if not ((near and still) or held or timed_out):
             return
         if s.observe[s.index] and self.on_percept is not None:
             self.on_percept(self._percept(context, s.index, measured, settled=near and still))

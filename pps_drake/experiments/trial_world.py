@@ -83,8 +83,10 @@ class TrialWorld:
         self.simulator.AdvanceTo(seconds)
         return self.world.block_poses(self.context)
 
-    def _go(self, q: np.ndarray, aperture: float = 100.0, may_be_kinematic: bool = True):
-        """Move to one configuration and return the percept taken there (a free move kinematically)."""
+    def _go(self, q: np.ndarray, aperture: float = 100.0, may_be_kinematic: bool = True,
+            closed_drop: float | None = None):
+        """Move to one configuration and return the percept taken there (a free move kinematically). With
+        `closed_drop`, a hand that closes unbidden on the way ends the move once it is still there."""
         self.frames.clear()
         if may_be_kinematic and self.free_motion is not None and self.free_motion.is_free(self.context, q):
             self.free_motion.move(self.context, q)
@@ -93,7 +95,8 @@ class TrialWorld:
             agent.reset(agent_context, np.concatenate([q, [aperture]]))
             self.kinematic_moves += 1
             self.frames.append(agent.sense(agent_context))  # the percept, as a simulated move delivers it
-        elif not follow_path(self.world, self.simulator, np.concatenate([q, [aperture]])[None]):
+        elif not follow_path(self.world, self.simulator, np.concatenate([q, [aperture]])[None],
+                             closed_drop=closed_drop):
             raise PpsError("the agent did not reach a waypoint in time")
         return self.frames[-1]
 
@@ -126,7 +129,7 @@ class TrialWorld:
         while True:
             stop, triggered, closed = last, None, False
             for k, q in enumerate(waypoints, start=1):
-                percept = self._go(q, aperture)
+                percept = self._go(q, aperture, closed_drop=plan.stop_at_reflex)
                 apertures.append(float(percept.q[7]))
                 if plan.stop_at_reflex is not None and percept.q[7] < aperture - plan.stop_at_reflex:
                     stop, closed = k, True  # the hand closed unbidden: the grasp is made, go home with it

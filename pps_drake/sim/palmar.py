@@ -77,6 +77,8 @@ class PalmarBeamSensor(LeafSystem):
         self._faces = faces
         self._watched = set(watched)
         self._fractions = beam_fractions()[:, None]
+        # the points tested from the middle outward: what breaks the beam most often lies across its middle
+        self._middle_out = np.argsort(np.abs(beam_fractions() - 0.5), kind="stable")
         self.DeclareAbstractInputPort("geometry_query", AbstractValue.Make(QueryObject()))
         self.DeclareVectorOutputPort("palmar_signal", 1, self._calc_signal)
 
@@ -97,7 +99,7 @@ class PalmarBeamSensor(LeafSystem):
         reach = 0.5 * np.linalg.norm(points[-1] - points[0]) + 1e-6
         if not any(r.id_G in self._watched for r in query.ComputeSignedDistanceToPoint(middle, threshold=reach)):
             return False
-        for p_W in points:
+        for p_W in points[self._middle_out]:
             if any(r.id_G in self._watched and r.distance < 0.0
                    for r in query.ComputeSignedDistanceToPoint(p_W, threshold=0.0)):
                 return True
@@ -135,7 +137,8 @@ class PalmarReflex(LeafSystem):
         aperture = self._command.Eval(context)[7]
         if aperture > last + 1e-9:  # the agent opens the hand on purpose: release
             latched = 0.0
-        if self.enabled and self._signal.Eval(context)[0] > 0.5:
+        # a latch that holds needs no look at the beam (the costly part of the check)
+        if self.enabled and latched < 0.5 and self._signal.Eval(context)[0] > 0.5:
             latched = 1.0
         discrete_state.set_value(self._state, np.array([latched, aperture]))
 

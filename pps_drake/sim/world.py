@@ -179,15 +179,15 @@ class World:
 
 
 def follow_path(world: World, simulator, waypoints: np.ndarray, observe: np.ndarray | None = None,
-                max_time: float | None = None) -> bool:
+                max_time: float | None = None, closed_drop: float | None = None) -> bool:
     """Have the agent follow `waypoints` (k, 8) in `simulator`'s context; True if it finished in max_time.
 
     The default time limit allows each segment its travel time at the agent's speed plus the settle
-    timeout.
+    timeout. `closed_drop`: as `Agent.set_path`'s.
     """
     context = simulator.get_mutable_context()
     agent_context = world.agent.GetMyMutableContextFromRoot(context)
-    world.agent.set_path(agent_context, waypoints, observe)
+    world.agent.set_path(agent_context, waypoints, observe, closed_drop)
     settings = world.config.agent
     if max_time is None:
         steps = np.vstack([world.agent.state(agent_context).command, np.atleast_2d(waypoints)])
