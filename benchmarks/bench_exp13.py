@@ -136,7 +136,6 @@ def main() -> None:
                       "exp12_outcomes_as_in_the_run": same12, "exp13_first_outcomes_as_in_the_run": same13}, indent=2))
 
 
-
 def against_base(args) -> None:
     """This benchmark with the code at `args.base`, then with this checkout, each in a child process."""
     import base_code

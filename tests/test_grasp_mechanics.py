@@ -13,7 +13,6 @@ from pps_drake.agent.policies import Plan
 from pps_drake.experiments.grasp_experiments import score
 from pps_drake.experiments.trial_world import TrialWorld
 from pps_drake.sim.models import block_pose_on_table
-from pps_drake.sim.palmar import PAD_BODIES
 from pps_drake.sim.scene_ik import palm_inverse_kinematics
 from pps_drake.sim.world import follow_path
 
@@ -141,8 +140,7 @@ def test_a_hand_closed_on_the_block_ends_its_move_there_with_closed_drop(small_g
         start = context.get_time()
         assert follow_path(world, simulator, np.r_[q_deep, 100.0][None], closed_drop=drop)
         took[drop] = context.get_time() - start
-        monitor = world.contact_monitor
-        held[drop] = set(PAD_BODIES) <= monitor.touching(monitor.GetMyContextFromRoot(context)).get("red", set())
+        held[drop] = runner._held_truth("red")  # Drake: both pads on the block
     assert took[None] >= config.world.agent.settle_timeout  # blocked: only the timeout ends the move
     assert took[20.0] < took[None] - 1.0, took
     assert held[None] and held[20.0], (took, held)

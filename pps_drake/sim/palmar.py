@@ -76,9 +76,10 @@ class PalmarBeamSensor(LeafSystem):
         super().__init__()
         self._faces = faces
         self._watched = set(watched)
-        self._fractions = beam_fractions()[:, None]
+        fractions = beam_fractions()
+        self._fractions = fractions[:, None]
         # the points tested from the middle outward: what breaks the beam most often lies across its middle
-        self._middle_out = np.argsort(np.abs(beam_fractions() - 0.5), kind="stable")
+        self._middle_out = np.argsort(np.abs(fractions - 0.5), kind="stable")
         self.DeclareAbstractInputPort("geometry_query", AbstractValue.Make(QueryObject()))
         self.DeclareVectorOutputPort("palmar_signal", 1, self._calc_signal)
 
