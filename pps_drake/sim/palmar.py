@@ -93,14 +93,18 @@ class PalmarBeamSensor(LeafSystem):
     def beam_broken(self, query: QueryObject) -> bool:
         if not self._watched:
             return False
-        points = self.beam_points(query)
-        # Every point lies within half the beam's length of its middle: if no watched shape comes that
-        # close to the middle, none can hold a point (one query instead of BEAM_POINTS, most of the time).
-        middle = 0.5 * (points[0] + points[-1])
-        reach = 0.5 * np.linalg.norm(points[-1] - points[0]) + 1e-6
-        if not any(r.id_G in self._watched for r in query.ComputeSignedDistanceToPoint(middle, threshold=reach)):
+        beam = self.beam_points(query)
+        reach = 0.5 * np.linalg.norm(beam[-1] - beam[0]) + 1e-6
+        points = beam[self._middle_out]
+        # Every point lies within half the beam's length of its middle point: if no watched shape comes
+        # that close to it, none can hold a point (one query instead of BEAM_POINTS, most of the time). The
+        # same query says whether the middle point itself lies inside one.
+        near = [r for r in query.ComputeSignedDistanceToPoint(points[0], threshold=reach) if r.id_G in self._watched]
+        if not near:
             return False
-        for p_W in points[self._middle_out]:
+        if any(r.distance < 0.0 for r in near):
+            return True
+        for p_W in points[1:]:
             if any(r.id_G in self._watched and r.distance < 0.0
                    for r in query.ComputeSignedDistanceToPoint(p_W, threshold=0.0)):
                 return True
