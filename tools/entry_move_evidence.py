@@ -18,7 +18,6 @@ import numpy as np
 
 from pps_drake.agent.approach import move_bumps
 from pps_drake.agent.graph import PPSGraph
-from pps_drake.agent.perception import perceive_objects
 from pps_drake.config import load_run_config
 from pps_drake.experiments.runner import TrialRunner
 from pps_drake.experiments.sets import evaluation_placement_key
@@ -43,11 +42,7 @@ def main() -> None:
         if "pre_grasp" not in info:
             continue  # it stayed home
         poses = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, i))))
-        world.world.reset(world.context, graph.q[graph.home], 100.0, poses)
-        world.context.SetTime(0.0)
-        world.simulator.Initialize()
-        home = world._go(graph.q[graph.home], may_be_kinematic=False)
-        objects = perceive_objects(home.rgb, home.depth, graph.self_model, config.perception, graph.home_depth)
+        objects = world.start_at_home(poses)[1]
         target = objects[0].body if objects[0].body is not None else objects[0]
         if info["start"] == "graph node":
             start = (graph.hand_mask(info["start_node"]), graph.hand_depth_range[info["start_node"]])

@@ -100,6 +100,16 @@ class TrialWorld:
             raise PpsError("the agent did not reach a waypoint in time")
         return self.frames[-1]
 
+    def start_at_home(self, poses: dict, aperture: float = 100.0) -> tuple:
+        """The blocks placed as `poses` and the arm at home: the agent's first percept there (a simulated
+        move, so that the blocks settle as placed) and the objects it sees in it."""
+        graph, home_q = self.graph, self.graph.q[self.graph.home]
+        self.world.reset(self.context, home_q, aperture, poses)
+        self.context.SetTime(0.0)
+        self.simulator.Initialize()
+        start = self._go(home_q, aperture, may_be_kinematic=False)
+        return start, perceive_objects(start.rgb, start.depth, graph.self_model, self.perception, graph.home_depth)
+
     def trial(self, poses: dict, choose: Callable, aperture: float = 100.0) -> TrialRecord:
         """One trajectory: perceive at home, let `choose(objects)` plan it (a `Plan`, or (n_f, q_f*, info)),
         go, and return home the way it came.
@@ -114,11 +124,7 @@ class TrialWorld:
         """
         graph, world = self.graph, self.world
         home_q = graph.q[graph.home]
-        world.reset(self.context, home_q, aperture, poses)
-        self.context.SetTime(0.0)
-        self.simulator.Initialize()
-        start = self._go(home_q, aperture, may_be_kinematic=False)  # simulated: the blocks settle as placed
-        objects = perceive_objects(start.rgb, start.depth, graph.self_model, self.perception, graph.home_depth)
+        start, objects = self.start_at_home(poses, aperture)
         hues = [o.hue for o in objects]
         initial = [o.mask for o in objects]
         plan = plan_of(graph, choose(objects))
