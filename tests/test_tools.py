@@ -76,3 +76,26 @@ def test_the_grasp_oracle_descends_onto_a_near_block_and_tilts_toward_a_far_one(
     assert np.all(steps[:, 2] < 0) and np.all(steps[:, 0] > 0)  # in and down, toward the block
     assert np.allclose(palms[-1], [0.95, 0.0, top + 0.6 * config.world.scene.block_size[2]], atol=0.005)
     assert np.linalg.norm(truth.palm_point(oracle.before(truth, chain)) - palms[-1]) == pytest.approx(0.1, abs=0.005)
+
+
+def test_the_grasp_oracle_lays_a_block_on_its_side_and_descends_onto_it_with_the_pads_across_it(small_graph):
+    spec = importlib.util.spec_from_file_location("grasp_oracle", TOOLS / "grasp_oracle.py")
+    oracle = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(oracle)
+    graph, _, config = small_graph
+    world = TrialWorld(config, graph, ["red"], reflex=True)
+    truth, top = world.truth, config.world.scene.table_top_z
+
+    poses = oracle.laid_on_side(world, {"red": block_pose_on_table(config.world.scene, 0.64, 0.05, 0.4)}, "red")
+    block = poses["red"]
+    length = block.rotation().matrix()[:, 2]
+    assert abs(length[2]) < 0.05  # its long axis level: lying
+    assert np.allclose(block.translation(), [0.64, 0.05, top + config.world.scene.block_size[0] / 2], atol=0.005)
+
+    kind, chain = oracle.lying_chain(truth, block, graph.q[graph.home])
+    palms = np.array([truth.palm_point(q) for q in chain])
+    assert kind == "top-down (lying)"
+    assert np.allclose(palms[:, :2], block.translation()[:2], atol=0.005)
+    assert np.allclose(palms[::-1, 2], top + np.array(oracle.lying_heights(oracle.LYING_HEIGHT)), atol=0.005)
+    fingers = truth.gripper_base_frame.CalcPoseInWorld(truth._context).rotation().matrix()[:, 1]  # at the grasp
+    assert abs(fingers @ length) < 0.1  # the pads close across its length

@@ -1,6 +1,6 @@
 """What a grasp that knows the truth achieves on a run's placements: a bound for Exp 13, not the agent.
 
-    python tools/grasp_oracle.py RUN_DIR [--placements 0-39]
+    python tools/grasp_oracle.py RUN_DIR [--placements 0-39] [--lying [--lying-height 0.025]]
 
 For each single-block placement of a `reproduce` folder (the rng keys of Exps 3-12), Drake's inverse
 kinematics plans an approach from the block's true pose, and the trial runs in the dynamic world with the
@@ -9,6 +9,10 @@ reflex on, scored as Exps 8-12 are (the agent's outcome and the ground truth's):
   a straight descent (IK every 2.5 cm) until the pads straddle it;
 - where no top-down configuration exists: tilted, along the block's face normal nearest the direction
   from the shoulder, 23° to 46° below the horizontal, then straight in along the gripper's axis.
+With `--lying`, each block is first laid on its side where it was placed (turned a quarter about its own
+x axis, then left 0.5 s to settle), as a knocked block lies before most of Exp 13's retries, and approached
+top-down only, the pads across its long axis, the palm descending to `--lying-height` above the table
+(IK every 2.5 cm for 7.5 cm, from 20 cm; the fingers kept 3 mm off the table): the bound for a retry.
 It also prints how far (joint space, rad) the nearest graph node lies from the grasp configuration and
 from the one 10 cm before it: the agent could only get there by nodes it does not have.
 """
@@ -18,6 +22,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
 
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.policies import Plan
@@ -34,6 +39,9 @@ TILTS = (0.6, 0.4, 0.8)  # rad below the horizontal
 TILTED_BACK_OFFS = (0.0, 0.025, 0.05, 0.075, 0.1)  # m back along the approach from the block's centre
 SHOULDER = "left_upper_shoulder"
 TILTED_CLEARANCE = 0.005  # m: the tilted fingertips pass nearer the table than the top-down ones
+LYING_HEIGHT = 0.025  # palm above the table top at the grasp, m: about level with the lying block's centre
+LYING_CLEARANCE = 0.003  # m: the fingertips pass within a centimetre of the table
+LYING_REST_S = 0.5
 
 
 def _chain(truth: GroundTruth, points: list, q_seed: np.ndarray, first_attempts: int = 30,
@@ -71,6 +79,35 @@ def approach_chain(truth: GroundTruth, block, q_seed: np.ndarray) -> tuple[str, 
     return None
 
 
+def laid_on_side(world: TrialWorld, poses: dict, color: str) -> dict:
+    """The placement with the block `color` turned onto its side where it stood, and left to settle."""
+    block = poses[color]
+    x, y, _ = block.translation()
+    half_width = world.truth.config.scene.block_size[0] / 2.0
+    lying = RigidTransform(block.rotation().multiply(RotationMatrix.MakeXRotation(np.pi / 2)),
+                           [x, y, world.truth.config.scene.table_top_z + half_width])
+    return world.rest({**poses, color: lying}, LYING_REST_S)
+
+
+def lying_heights(grasp_height: float) -> tuple:
+    """The palm's heights above the table top on the way down onto a lying block, the grasp's first."""
+    return (*(grasp_height + 0.025 * k for k in range(4)), 0.2)
+
+
+def lying_chain(truth: GroundTruth, block, q_seed: np.ndarray, grasp_height: float = LYING_HEIGHT) -> tuple[str, list] | None:
+    """(kind, configurations from far to the grasp) top-down onto a lying block, the pads across its
+    length, the palm `grasp_height` (m) above the table at the grasp, or None."""
+    x, y, _ = block.translation()
+    top = truth.config.scene.table_top_z
+    across = np.cross([0.0, 0.0, 1.0], block.rotation().matrix()[:, 2])
+    for axis in (across, -across):
+        chain = _chain(truth, [[x, y, top + h] for h in lying_heights(grasp_height)], q_seed, finger_axis=axis,
+                       min_distance=LYING_CLEARANCE)
+        if chain is not None:
+            return "top-down (lying)", chain[::-1]
+    return None
+
+
 def before(truth: GroundTruth, chain: list, distance: float = 0.1) -> np.ndarray:
     """The configuration of the chain whose palm lies nearest `distance` (m) before the grasp's."""
     palms = np.array([truth.palm_point(q) for q in chain])
@@ -81,7 +118,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path)
     parser.add_argument("--placements", default=None, help="e.g. 0-39 or 3,5 (default: all of the run's)")
+    parser.add_argument("--lying", action="store_true", help="each block laid on its side first, taken top-down")
+    parser.add_argument("--lying-height", type=float, default=LYING_HEIGHT,
+                        help="with --lying: the palm's height above the table at the grasp (m)")
     args = parser.parse_args()
+    if not 0.0 < args.lying_height < 0.2:
+        parser.error(f"--lying-height must be within (0, 0.2) m, not {args.lying_height}")
     config = load_run_config(args.run / "config.yaml")
     graph = PPSGraph.load(args.run / "graph.npz")
     results = json.loads((args.run / "results.json").read_text())
@@ -95,8 +137,13 @@ def main() -> None:
     print("| --- | --- | --- | --- | --- | --- |")
     for i in placements:
         poses = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, i))))
+        if args.lying:
+            poses = laid_on_side(world, poses, color)
         xy = poses[color].translation()[:2]
-        found = approach_chain(world.truth, poses[color], graph.q[graph.home])
+        if args.lying:
+            found = lying_chain(world.truth, poses[color], graph.q[graph.home], args.lying_height)
+        else:
+            found = approach_chain(world.truth, poses[color], graph.q[graph.home])
         if found is None:
             counts["no approach", "-"] += 1
             print(f"| {i} | {xy[0]:.3f}, {xy[1]:.3f} | none found | | | |")
