@@ -15,23 +15,18 @@ import json
 from pathlib import Path
 
 import numpy as np
+from exp13_folder import load_exp13_run
 
 from pps_drake.agent.approach import move_bumps
-from pps_drake.agent.graph import PPSGraph
-from pps_drake.config import load_run_config
 from pps_drake.experiments.runner import TrialRunner
 from pps_drake.experiments.sets import evaluation_placement_key
-from pps_drake.logs import quiet_drake
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path)
     args = parser.parse_args()
-    quiet_drake()
-    config = load_run_config(args.run / "config.yaml")
-    graph = PPSGraph.load(args.run / "graph.npz")
-    exp13 = json.loads((args.run / "exp13" / "exp13.json").read_text())["exp13"]
+    config, graph, exp13 = load_exp13_run(args.run)
     prop, color = exp13["learned"]["exp4_property"], config.reach.target_block
     runner = TrialRunner(config, graph)
     world, hands = runner.world((color,), True), runner.jacobians()

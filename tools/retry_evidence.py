@@ -17,13 +17,11 @@ import json
 from pathlib import Path
 
 import numpy as np
+from exp13_folder import load_exp13_run
 
-from pps_drake.agent.graph import PPSGraph
-from pps_drake.config import load_run_config
 from pps_drake.experiments.exp13 import REST_S
 from pps_drake.experiments.runner import TrialRunner
 from pps_drake.experiments.trial_world import agent_depth_scale, block_poses_of
-from pps_drake.logs import quiet_drake
 
 AWAY_BINS = (-1.0, 0.65, 0.85, 1.01)  # the approach's cosine away from the camera
 
@@ -32,10 +30,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path)
     args = parser.parse_args()
-    quiet_drake()
-    config = load_run_config(args.run / "config.yaml")
-    graph = PPSGraph.load(args.run / "graph.npz")
-    exp13 = json.loads((args.run / "exp13" / "exp13.json").read_text())["exp13"]
+    config, graph, exp13 = load_exp13_run(args.run)
     color, scale = config.reach.target_block, agent_depth_scale(config, graph)
     world = TrialRunner(config, graph).world((color,), True)
     truth = world.truth

@@ -10,18 +10,15 @@ above the table and its long axis's tilt from the vertical, the gripper's axis f
 finger line against the block's long axis, and the robot bodies touching the block. Drake only scores.
 """
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
+from exp13_folder import load_exp13_run
 
-from pps_drake.agent.graph import PPSGraph
 from pps_drake.agent.policies import replay_plan
-from pps_drake.config import load_run_config
 from pps_drake.experiments.exp13 import REST_S
 from pps_drake.experiments.sets import evaluation_placement_key
 from pps_drake.experiments.trial_world import TrialWorld, block_poses_of
-from pps_drake.logs import quiet_drake
 
 
 def degrees(cosine: float) -> float:
@@ -37,10 +34,8 @@ def main() -> None:
         wanted = [tuple(int(x) for x in name.split("/")) for name in args.attempts]
     except ValueError:
         parser.error(f"attempts are named PLACEMENT/ATTEMPT (e.g. 37/1), not {' '.join(args.attempts)}")
-    quiet_drake()
-    config = load_run_config(args.run / "config.yaml")
-    graph = PPSGraph.load(args.run / "graph.npz")
-    placements = {p["placement_index"]: p for p in json.loads((args.run / "exp13" / "exp13.json").read_text())["exp13"]["placements"]}
+    config, graph, exp13 = load_exp13_run(args.run)
+    placements = {p["placement_index"]: p for p in exp13["placements"]}
     color, top = config.reach.target_block, config.world.scene.table_top_z
     world = TrialWorld(config, graph, [color], reflex=True)
     plant, monitor = world.world.plant, world.world.contact_monitor
