@@ -99,3 +99,16 @@ def test_the_grasp_oracle_lays_a_block_on_its_side_and_descends_onto_it_with_the
     assert np.allclose(palms[::-1, 2], top + np.array(oracle.lying_heights(oracle.LYING_HEIGHT)), atol=0.005)
     fingers = truth.gripper_base_frame.CalcPoseInWorld(truth._context).rotation().matrix()[:, 1]  # at the grasp
     assert abs(fingers @ length) < 0.1  # the pads close across its length
+
+    # tilted 25 degrees about the level line across the block: one pad lower than the other
+    kind, chain = oracle.lying_chain(truth, block, graph.q[graph.home], 0.035, 25.0, "across")
+    palms = np.array([truth.palm_point(q) for q in chain])
+    axis = truth.gripper_base_frame.CalcPoseInWorld(truth._context).rotation().matrix()[:, 2]  # at the grasp
+    assert kind.startswith("tilted 25°")
+    assert np.degrees(np.arccos(-axis[2])) == pytest.approx(25.0, abs=6.0)  # IK holds the axis within 0.1 rad
+    across = np.cross([0.0, 0.0, 1.0], length)
+    assert abs(axis @ across) < 0.1  # turned about the line across it: the axis stays square to that line
+    assert np.allclose(palms[-1], [*block.translation()[:2], top + 0.035], atol=0.005)
+    steps = np.diff(palms, axis=0)
+    # in along the axis, within IK's tolerances (2 mm a point over 2.5 cm steps, 0.1 rad on the axis)
+    assert np.all(steps @ axis / np.linalg.norm(steps, axis=1) > np.cos(np.radians(20.0)))

@@ -1,6 +1,6 @@
 """What a grasp that knows the truth achieves on a run's placements: a bound for Exp 13, not the agent.
 
-    python tools/grasp_oracle.py RUN_DIR [--placements 0-39] [--lying [--lying-height 0.025]]
+    python tools/grasp_oracle.py RUN_DIR [--placements 0-39] [--lying [--lying-height 0.025] [--lying-tilt DEG --tilt-about length|across]]
 
 For each single-block placement of a `reproduce` folder (the rng keys of Exps 3-12), Drake's inverse
 kinematics plans an approach from the block's true pose, and the trial runs in the dynamic world with the
@@ -13,6 +13,9 @@ With `--lying`, each block is first laid on its side where it was placed (turned
 x axis, then left 0.5 s to settle), as a knocked block lies before most of Exp 13's retries, and approached
 top-down only, the pads across its long axis, the palm descending to `--lying-height` above the table
 (IK every 2.5 cm for 7.5 cm, from 20 cm; the fingers kept 3 mm off the table): the bound for a retry.
+With `--lying-tilt`, the gripper's axis is tilted that many degrees from pointing down, turned about the
+block's long axis or about the level line across it (`--tilt-about`), and the palm comes in along that
+axis to the same point, as the agent's approaches from above come in 9° to 37° off the vertical.
 It also prints how far (joint space, rad) the nearest graph node lies from the grasp configuration and
 from the one 10 cm before it: the agent could only get there by nodes it does not have.
 """
@@ -22,6 +25,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
 
 from pps_drake.agent.graph import PPSGraph
@@ -94,17 +98,32 @@ def lying_heights(grasp_height: float) -> tuple:
     return (*(grasp_height + 0.025 * k for k in range(4)), 0.2)
 
 
-def lying_chain(truth: GroundTruth, block, q_seed: np.ndarray, grasp_height: float = LYING_HEIGHT) -> tuple[str, list] | None:
+def lying_chain(truth: GroundTruth, block, q_seed: np.ndarray, grasp_height: float = LYING_HEIGHT,
+                tilt_deg: float = 0.0, about: str = "length") -> tuple[str, list] | None:
     """(kind, configurations from far to the grasp) top-down onto a lying block, the pads across its
-    length, the palm `grasp_height` (m) above the table at the grasp, or None."""
+    length, the palm `grasp_height` (m) above the table at the grasp, or None. With `tilt_deg`, the gripper's
+    axis is turned that far from pointing down about the block's long axis or the level line across it
+    (`about`), and the palm comes in along it."""
     x, y, _ = block.translation()
     top = truth.config.scene.table_top_z
-    across = np.cross([0.0, 0.0, 1.0], block.rotation().matrix()[:, 2])
+    length = block.rotation().matrix()[:, 2]
+    across = np.cross([0.0, 0.0, 1.0], length)
+    across /= np.linalg.norm(across)
+    if tilt_deg == 0.0:
+        for axis in (across, -across):
+            chain = _chain(truth, [[x, y, top + h] for h in lying_heights(grasp_height)], q_seed, finger_axis=axis,
+                           min_distance=LYING_CLEARANCE)
+            if chain is not None:
+                return "top-down (lying)", chain[::-1]
+        return None
+    turn = RotationMatrix(AngleAxis(np.radians(tilt_deg), length if about == "length" else across)).matrix()
+    approach = turn @ np.array([0.0, 0.0, -1.0])
+    grasp = np.array([x, y, top + grasp_height])
+    points = [grasp - (h - grasp_height) * approach for h in lying_heights(grasp_height)]
     for axis in (across, -across):
-        chain = _chain(truth, [[x, y, top + h] for h in lying_heights(grasp_height)], q_seed, finger_axis=axis,
-                       min_distance=LYING_CLEARANCE)
+        chain = _chain(truth, points, q_seed, approach=approach, finger_axis=turn @ axis, min_distance=LYING_CLEARANCE)
         if chain is not None:
-            return "top-down (lying)", chain[::-1]
+            return f"tilted {tilt_deg:g}° about its {about} (lying)", chain[::-1]
     return None
 
 
@@ -121,9 +140,14 @@ def main() -> None:
     parser.add_argument("--lying", action="store_true", help="each block laid on its side first, taken top-down")
     parser.add_argument("--lying-height", type=float, default=LYING_HEIGHT,
                         help="with --lying: the palm's height above the table at the grasp (m)")
+    parser.add_argument("--lying-tilt", type=float, default=0.0, help="with --lying: the gripper's tilt from down (deg)")
+    parser.add_argument("--tilt-about", choices=("length", "across"), default="length",
+                        help="with --lying-tilt: turned about the block's long axis or the level line across it")
     args = parser.parse_args()
     if not 0.0 < args.lying_height < 0.2:
         parser.error(f"--lying-height must be within (0, 0.2) m, not {args.lying_height}")
+    if not 0.0 <= args.lying_tilt < 60.0:
+        parser.error(f"--lying-tilt must be within [0, 60) degrees, not {args.lying_tilt}")
     config = load_run_config(args.run / "config.yaml")
     graph = PPSGraph.load(args.run / "graph.npz")
     results = json.loads((args.run / "results.json").read_text())
@@ -141,7 +165,8 @@ def main() -> None:
             poses = laid_on_side(world, poses, color)
         xy = poses[color].translation()[:2]
         if args.lying:
-            found = lying_chain(world.truth, poses[color], graph.q[graph.home], args.lying_height)
+            found = lying_chain(world.truth, poses[color], graph.q[graph.home], args.lying_height, args.lying_tilt,
+                                args.tilt_about)
         else:
             found = approach_chain(world.truth, poses[color], graph.q[graph.home])
         if found is None:
