@@ -109,21 +109,19 @@ def lying_chain(truth: GroundTruth, block, q_seed: np.ndarray, grasp_height: flo
     length = block.rotation().matrix()[:, 2]
     across = np.cross([0.0, 0.0, 1.0], length)
     across /= np.linalg.norm(across)
-    if tilt_deg == 0.0:
-        for axis in (across, -across):
-            chain = _chain(truth, [[x, y, top + h] for h in lying_heights(grasp_height)], q_seed, finger_axis=axis,
-                           min_distance=LYING_CLEARANCE)
-            if chain is not None:
-                return "top-down (lying)", chain[::-1]
-        return None
-    turn = RotationMatrix(AngleAxis(np.radians(tilt_deg), length if about == "length" else across)).matrix()
-    approach = turn @ np.array([0.0, 0.0, -1.0])
-    grasp = np.array([x, y, top + grasp_height])
-    points = [grasp - (h - grasp_height) * approach for h in lying_heights(grasp_height)]
+    if tilt_deg == 0.0:  # straight down: IK's own gripper-down constraint
+        kind, turn, constraints = "top-down (lying)", np.eye(3), {}
+        points = [[x, y, top + h] for h in lying_heights(grasp_height)]
+    else:
+        kind = f"tilted {tilt_deg:g}° about its {about} (lying)"
+        turn = RotationMatrix(AngleAxis(np.radians(tilt_deg), length if about == "length" else across)).matrix()
+        constraints = {"approach": turn @ np.array([0.0, 0.0, -1.0])}
+        grasp = np.array([x, y, top + grasp_height])
+        points = [grasp - (h - grasp_height) * constraints["approach"] for h in lying_heights(grasp_height)]
     for axis in (across, -across):
-        chain = _chain(truth, points, q_seed, approach=approach, finger_axis=turn @ axis, min_distance=LYING_CLEARANCE)
+        chain = _chain(truth, points, q_seed, finger_axis=turn @ axis, min_distance=LYING_CLEARANCE, **constraints)
         if chain is not None:
-            return f"tilted {tilt_deg:g}° about its {about} (lying)", chain[::-1]
+            return kind, chain[::-1]
     return None
 
 

@@ -17,7 +17,7 @@ import json
 from pathlib import Path
 
 import numpy as np
-from exp13_folder import load_exp13_run
+from exp13_folder import block_axes, degrees, load_exp13_run
 
 from pps_drake.experiments.exp13 import REST_S
 from pps_drake.experiments.runner import TrialRunner
@@ -45,16 +45,14 @@ def main() -> None:
             target = objects[0].body if objects and objects[0].body is not None else (objects or [None])[0]
             seen_axis = target.major_axis_3d(scale) if target is not None else np.full(3, np.nan)
             block = poses[color]
-            length = block.rotation().matrix()[:, 2]
-            across = np.cross([0.0, 0.0, 1.0], length)
-            across /= max(np.linalg.norm(across), 1e-9)
+            length, across = block_axes(block)
             palm = truth.palm_point(np.asarray(attempt["q_f_star"], float)) - block.translation()
             gripper = truth.gripper_base_frame.CalcPoseInWorld(truth._context).rotation().matrix()[:, 2]
             row = {"placement": placement["placement_index"], "attempt": attempt["attempt"],
-                   "lying": bool(abs(length[2]) < np.cos(np.radians(45.0))),
+                   "lying": degrees(abs(length[2])) > 45.0,
                    "axis_along_sight": float(abs(seen_axis[2])),
                    "away_from_camera": float(np.asarray(info["pre_grasp"]["direction"], float)[2]),
-                   "from_down_deg": float(np.degrees(np.arccos(np.clip(-gripper[2], -1.0, 1.0)))),
+                   "from_down_deg": degrees(-gripper[2]),
                    "palm_across_m": float(palm @ across), "palm_above_m": float(palm[2]),
                    "agent": attempt["grasp"]["agent"], "truth": attempt["grasp"]["truth"]}
             rows.append(row)

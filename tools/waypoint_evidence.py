@@ -13,16 +13,12 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from exp13_folder import load_exp13_run
+from exp13_folder import block_axes, degrees, load_exp13_run
 
 from pps_drake.agent.policies import replay_plan
 from pps_drake.experiments.exp13 import REST_S
 from pps_drake.experiments.sets import evaluation_placement_key
 from pps_drake.experiments.trial_world import TrialWorld, block_poses_of
-
-
-def degrees(cosine: float) -> float:
-    return float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))))
 
 
 def main() -> None:
@@ -50,9 +46,7 @@ def main() -> None:
         block = world.world.block_poses(world.context)[color]
         palm = palm_frame.CalcPoseInWorld(plant_context).translation() - block.translation()
         gripper = gripper_frame.CalcPoseInWorld(plant_context).rotation().matrix()
-        length = block.rotation().matrix()[:, 2]
-        across = np.cross([0.0, 0.0, 1.0], length)
-        across /= max(np.linalg.norm(across), 1e-9)
+        length, across = block_axes(block)
         touching = monitor.touching(monitor.GetMyContextFromRoot(world.context)).get(color, set())
         lines.append(f"aperture {percept.q[7]:5.1f} % | palm across {palm @ across:+.3f} along {palm @ length:+.3f} "
                      f"up {palm[2]:+.3f} m | block {block.translation()[2] - top:.3f} m up, tilt {degrees(abs(length[2])):3.0f} | "
