@@ -54,6 +54,24 @@ def test_seed_folders_of_other_configs_are_refused(tmp_path):
     assert result.returncode != 0 and "no results.json" in result.stderr
 
 
+def test_exp13_counts_reads_first_attempts_retries_and_failures(tmp_path):
+    def attempt(agent, truth):
+        return {"grasp": {"agent": agent, "truth": truth}}
+    placements = [{"placement_index": 0, "attempts": [attempt("grasp", "grasp")]},
+                  {"placement_index": 1, "attempts": [attempt("bump", "bump"), attempt("grasp", "weak_grasp")]},
+                  {"placement_index": 2, "attempts": [attempt("miss", "bump"), attempt("grasp", "grasp")]}]
+    (tmp_path / "run" / "exp13").mkdir(parents=True)
+    (tmp_path / "run" / "exp13" / "exp13.json").write_text(json.dumps({"exp13": {"placements": placements}}))
+    result = subprocess.run([sys.executable, str(TOOLS / "exp13_counts.py"), str(tmp_path / "run")],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert ("agent 3, Drake 2 of 3; first attempts 1; retries 1 of 2; 1.67 attempts a placement; "
+            "failing by Drake [1]") in result.stdout
+    missing = subprocess.run([sys.executable, str(TOOLS / "exp13_counts.py"), str(tmp_path)],
+                             capture_output=True, text=True, timeout=60)
+    assert missing.returncode != 0 and "no exp13/exp13.json" in missing.stderr
+
+
 def test_the_grasp_oracle_descends_onto_a_near_block_and_tilts_toward_a_far_one(small_graph):
     spec = importlib.util.spec_from_file_location("grasp_oracle", TOOLS / "grasp_oracle.py")
     oracle = importlib.util.module_from_spec(spec)

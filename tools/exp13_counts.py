@@ -1,0 +1,41 @@
+"""Exp 13 runs side by side, placement by placement, from their records (exp13/exp13.json).
+
+    python tools/exp13_counts.py RUN_DIR [RUN_DIR ...]
+
+For each `reproduce` folder: the placements ending in a grasp by the agent and by Drake, the first
+attempts and the retries that grasped (Drake), attempts a placement, and the placements Drake has failing,
+so that two variants on the same seed show where they part.
+"""
+import argparse
+import json
+from pathlib import Path
+
+
+def counts(run: Path) -> dict:
+    placements = json.loads((run / "exp13" / "exp13.json").read_text())["exp13"]["placements"]
+    verdicts = [[a["grasp"] for a in p["attempts"]] for p in placements]
+    retries = [g for v in verdicts for g in v[1:]]
+    return {"placements": len(placements),
+            "agent": sum(v[-1]["agent"] == "grasp" for v in verdicts),
+            "drake": sum(v[-1]["truth"] == "grasp" for v in verdicts),
+            "first_attempts": sum(v[0]["truth"] == "grasp" for v in verdicts),
+            "retries": len(retries), "retries_grasped": sum(g["truth"] == "grasp" for g in retries),
+            "attempts_per_placement": sum(map(len, verdicts)) / max(len(verdicts), 1),
+            "failed": [p["placement_index"] for p, v in zip(placements, verdicts) if v[-1]["truth"] != "grasp"]}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", type=Path, nargs="+")
+    args = parser.parse_args()
+    for run in args.runs:
+        if not (run / "exp13" / "exp13.json").is_file():
+            raise SystemExit(f"{run}: no exp13/exp13.json (run its Exp 13 stage first)")
+        c = counts(run)
+        print(f"{run}: agent {c['agent']}, Drake {c['drake']} of {c['placements']}; first attempts {c['first_attempts']}; "
+              f"retries {c['retries_grasped']} of {c['retries']}; {c['attempts_per_placement']:.2f} attempts a "
+              f"placement; failing by Drake {c['failed']}")
+
+
+if __name__ == "__main__":
+    main()
