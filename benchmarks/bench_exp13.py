@@ -53,7 +53,8 @@ class TimedExp13Choice(Exp13Choice):
         def timed_choose(objects):
             start = time.perf_counter()
             plan = choose(objects)
-            TimedExp13Choice.planning.append(time.perf_counter() - start)
+            if self.past_own_hand:  # the first pass's plans only: the second plans the same again
+                TimedExp13Choice.planning.append(time.perf_counter() - start)
             return dataclasses.replace(plan, past_own_hand=self.past_own_hand)
         return timed_choose
 
@@ -104,18 +105,27 @@ def main() -> None:
     runner(exp12_job(0))
     runner(exp13_job(0, no_grown))  # the worlds, and the agent's own world for its moves
     TimedExp13Choice.planning.clear()
+    sights = getattr(runner.jacobians().prober, "_sights", {})  # code without the prober's cache: none
     exp12_times, exp13_times, paper_change_times, per_placement, same12, same13 = [], [], [], [], 0, 0
     for p in placements:
         i = p["placement_index"]
         record, wall = timed(runner, exp12_job(i))
         exp12_times.append(wall)
         same12 += verdict(record) == grasp["exp12"]["records"][i]["grasp"]["agent"]
+        seen_before = dict(sights)
         record, wall = timed(runner, exp13_job(i, no_grown))
         exp13_times.append(wall)
         # the run's first attempt was planned with the nodes grown before it: the same only in the first wave
         same13 += verdict(record) == p["attempts"][0]["grasp"]["agent"]
         previous, total = record, wall
+        # The second pass plans what the first just planned: it starts from what the agent's own world had
+        # seen before the first (`SmallMoveProber.sight`), not from the first's looks.
+        seen_after = dict(sights)
+        sights.clear()
+        sights.update(seen_before)
         paper_change_times.append(timed(runner, exp13_job(i, no_grown, PaperChangeExp13Choice))[1])
+        sights.clear()
+        sights.update(seen_after)
         for attempt in p["attempts"][1:]:  # the run's retries, replayed from where the last one left the block
             poses = tuple(sorted((c, tuple(q)) for c, q in previous["block_poses_after"].items()))
             job = TrialJob(f"exp13/{i}/retry", evaluation_placement_key(config.seed, i), (color,), True,

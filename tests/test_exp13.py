@@ -320,6 +320,27 @@ def test_the_hand_at_a_configuration_is_looked_at_once_and_is_what_a_look_sees(s
     assert len(prober._hands) == probe.HAND_CACHE and q.tobytes() not in prober._hands
 
 
+def test_the_palm_and_finger_line_at_a_configuration_are_looked_at_once_and_are_what_a_look_sees(small_graph):
+    from pps_drake.agent.perception import finger_line
+    from pps_drake.sim import probe
+    from pps_drake.sim.probe import SmallMoveProber
+    graph, _, config = small_graph
+    prober = SmallMoveProber(config, graph.self_model, 300.0)
+    q = graph.q[graph.home]
+    palm = prober.observe(q)
+    line = prober.finger_line(np.array(q.tolist()))  # the same angles: no second look
+    assert prober.frames == 1
+    hand, depth = prober._look(q)
+    np.testing.assert_array_equal(palm, hand.palm_center * [1.0, 1.0, 300.0])
+    np.testing.assert_array_equal(line, finger_line(hand, depth, 300.0))
+    line[:] = 0.0  # a caller's copy: what was seen stays
+    assert np.isfinite(prober.finger_line(q)).all() and np.abs(prober.finger_line(q)).sum() > 0
+    for k in range(probe.SIGHT_CACHE - 1):  # full: the oldest (q's) gives way
+        prober._sights[k.to_bytes(4, "little")] = prober._sights[q.tobytes()]
+    prober.observe(q + 0.01)
+    assert len(prober._sights) == probe.SIGHT_CACHE and q.tobytes() not in prober._sights
+
+
 def test_a_move_off_the_graph_bumps_where_its_swept_area_or_its_end_meets_the_target(small_graph):
     graph = small_graph[0]
     prop = {"mask": "hand", "cell": "mask_and_depth"}

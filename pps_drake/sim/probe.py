@@ -14,6 +14,7 @@ from pps_drake.config import RunConfig
 from pps_drake.sim.world import build_world
 
 HAND_CACHE = 4096  # hand percepts kept by `SmallMoveProber.hand` (a grown node's each; about 20 kB apiece)
+SIGHT_CACHE = 65536  # palm centres and finger lines kept by `SmallMoveProber.sight` (about 300 bytes apiece)
 
 
 class SmallMoveProber:
@@ -25,6 +26,7 @@ class SmallMoveProber:
         self.model, self.perception, self.scale = self_model, config.perception, scale
         self.frames = 0
         self._hands: dict[bytes, HandPercept] = {}  # the hand seen at q, which nothing here changes
+        self._sights: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
     def _look(self, q: np.ndarray) -> tuple[HandPercept, np.ndarray]:
         self.world.place(self.context, q)
@@ -33,8 +35,21 @@ class SmallMoveProber:
         self.frames += 1
         return perceive_hand(np.array(rgb), depth, self.model, self.perception), depth
 
+    def sight(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The palm centre (u, v, d) and the finger line (scaled, `perception.finger_line`) the agent sees at
+        q. This world holds no blocks, so they depend on q alone: each q is looked at once (a plan's rolls
+        and servo come back to configurations that it, or an earlier plan, looked at), `SIGHT_CACHE` at most."""
+        key = np.asarray(q, float).tobytes()
+        if key not in self._sights:
+            if len(self._sights) >= SIGHT_CACHE:
+                del self._sights[next(iter(self._sights))]  # the oldest
+            hand, depth = self._look(q)
+            self._sights[key] = (hand.palm_center.copy(), finger_line(hand, depth, self.scale))
+        palm, line = self._sights[key]
+        return palm.copy(), line.copy()
+
     def observe(self, q: np.ndarray) -> np.ndarray:
-        return scaled_centers(self._look(q)[0].palm_center, self.scale)
+        return scaled_centers(self.sight(q)[0], self.scale)
 
     def hand(self, q: np.ndarray) -> HandPercept:
         """The hand percept the agent sees at q. This world holds no blocks, so it depends on q alone: it is
@@ -48,8 +63,7 @@ class SmallMoveProber:
 
     def finger_line(self, q: np.ndarray) -> np.ndarray:
         """The finger line the agent sees at q (scaled (u, v, d), `perception.finger_line`)."""
-        hand, depth = self._look(q)
-        return finger_line(hand, depth, self.scale)
+        return self.sight(q)[1]
 
     def jacobian(self, q: np.ndarray, delta: float = 0.05, one_sided: bool = False) -> np.ndarray:
         return central_difference_jacobian(np.asarray(q, float), self.observe, delta, one_sided)
