@@ -26,7 +26,7 @@ class SmallMoveProber:
         self.model, self.perception, self.scale = self_model, config.perception, scale
         self.frames = 0
         self._hands: dict[bytes, HandPercept] = {}  # the hand seen at q, which nothing here changes
-        self._sights: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self._sights: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}  # the palm centre and finger line seen at q
 
     def _look(self, q: np.ndarray) -> tuple[HandPercept, np.ndarray]:
         self.world.place(self.context, q)
