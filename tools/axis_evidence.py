@@ -49,19 +49,22 @@ def main() -> None:
         rotation, scaled = true_axis(truth, q, scale)
         return scaled, R_CW @ rotation[:, 2]
 
-    def metric_line(q: np.ndarray) -> np.ndarray:
+    u, v = np.meshgrid(np.arange(config.world.camera.width), np.arange(config.world.camera.height))
+
+    def lines_at(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The finger line the agent sees at q, as it takes it (scaled) and back-projected (camera frame)."""
         hand, depth = prober._look(q)
+        scaled_line = finger_line(hand, depth, scale)
         if not hand.palm_seen:
-            return np.full(3, np.nan)
-        u, v = np.meshgrid(np.arange(depth.shape[1]), np.arange(depth.shape[0]))
-        metric_depth = np.dstack([(u - cx) * depth / fx, (v - cy) * depth / fy, depth])
+            return scaled_line, np.full(3, np.nan)
         # `perception.finger_line`'s fit, on the pixels back-projected instead of depth-scaled
+        metric_depth = np.dstack([(u - cx) * depth / fx, (v - cy) * depth / fy, depth])
         u0, v0, d0 = hand.palm_center
         points = metric_depth[hand.hand_mask & ~hand.palm_mask & np.isfinite(depth)]
         x = points - [(u0 - cx) * d0 / fx, (v0 - cy) * d0 / fy, d0]
         count = max(3, int(0.25 * np.count_nonzero(hand.palm_mask)))
         nearest = x[np.argsort(np.linalg.norm(x, axis=1))[:count]]
-        return np.linalg.eigh(nearest.T @ nearest)[1][:, -1] if len(nearest) >= 3 else np.full(3, np.nan)
+        return scaled_line, (np.linalg.eigh(nearest.T @ nearest)[1][:, -1] if len(nearest) >= 3 else np.full(3, np.nan))
 
     candidates = np.linspace(graph.meta["joint_lower"][ROLL], graph.meta["joint_upper"][ROLL], config.exp13.roll_candidates)
     rows = []
@@ -75,11 +78,11 @@ def main() -> None:
                 start[ROLL] = info["roll"]["w2"]
             pre_grasp = np.asarray(info["pre_grasp"]["q"], float)
             scaled_start, metric_start = true_axes(start)
-            scaled_pre, _ = true_axes(pre_grasp)
-            turn = line_angle(R_CW.T @ metric_start, R_CW.T @ true_axes(pre_grasp)[1])
-            rolled = [np.r_[start[:ROLL], w, start[ROLL + 1:]] for w in candidates]
-            seen_scaled = roll_axis(np.array([finger_line(*prober._look(q), scale) for q in rolled]), scaled_start)
-            seen_metric = roll_axis(np.array([metric_line(q) for q in rolled]), metric_start)
+            scaled_pre, metric_pre = true_axes(pre_grasp)
+            turn = line_angle(metric_start, metric_pre)
+            lines = np.array([lines_at(np.r_[start[:ROLL], w, start[ROLL + 1:]]) for w in candidates])
+            seen_scaled = roll_axis(lines[:, 0], scaled_start)
+            seen_metric = roll_axis(lines[:, 1], metric_start)
             used = line_angle(np.asarray(info["pre_grasp"]["direction"], float), scaled_pre)
             rows.append((turn, line_angle(seen_scaled, scaled_start), line_angle(seen_metric, metric_start), used,
                          attempt["grasp"]["truth"]))
