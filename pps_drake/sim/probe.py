@@ -6,6 +6,8 @@ give J-hat (7x3, the paper's layout), with errors of second order in delta inste
 first-order curvature over ~1 rad. It costs 14 moves and frames per node. Exp 13 also looks at its
 finger line there (`finger_line`).
 """
+from collections.abc import Callable
+
 import numpy as np
 
 from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
@@ -15,6 +17,17 @@ from pps_drake.sim.world import build_world
 
 HAND_CACHE = 4096  # hand percepts kept by `SmallMoveProber.hand` (a grown node's each; about 20 kB apiece)
 SIGHT_CACHE = 65536  # palm centres and finger lines kept by `SmallMoveProber.sight` (about 300 bytes apiece)
+
+
+def remembered(cache: dict, q: np.ndarray, limit: int, look: Callable[[], object]) -> object:
+    """What `look()` sees at configuration q, looked at once: kept in `cache` by q's angles, the oldest
+    entry giving way once `limit` are kept."""
+    key = np.asarray(q, float).tobytes()
+    if key not in cache:
+        if len(cache) >= limit:
+            del cache[next(iter(cache))]
+        cache[key] = look()
+    return cache[key]
 
 
 class SmallMoveProber:
@@ -39,13 +52,10 @@ class SmallMoveProber:
         """The palm centre (u, v, d) and the finger line (scaled, `perception.finger_line`) the agent sees at
         q. This world holds no blocks, so they depend on q alone: each q is looked at once (a plan's rolls
         and servo come back to configurations that it, or an earlier plan, looked at), `SIGHT_CACHE` at most."""
-        key = np.asarray(q, float).tobytes()
-        if key not in self._sights:
-            if len(self._sights) >= SIGHT_CACHE:
-                del self._sights[next(iter(self._sights))]  # the oldest
+        def look() -> tuple[np.ndarray, np.ndarray]:
             hand, depth = self._look(q)
-            self._sights[key] = (hand.palm_center.copy(), finger_line(hand, depth, self.scale))
-        palm, line = self._sights[key]
+            return hand.palm_center.copy(), finger_line(hand, depth, self.scale)
+        palm, line = remembered(self._sights, q, SIGHT_CACHE, look)
         return palm.copy(), line.copy()
 
     def observe(self, q: np.ndarray) -> np.ndarray:
@@ -54,12 +64,7 @@ class SmallMoveProber:
     def hand(self, q: np.ndarray) -> HandPercept:
         """The hand percept the agent sees at q. This world holds no blocks, so it depends on q alone: it is
         looked at once per q (Exp 13 asks again for every grown node at every attempt), `HAND_CACHE` at most."""
-        key = np.asarray(q, float).tobytes()
-        if key not in self._hands:
-            if len(self._hands) >= HAND_CACHE:
-                del self._hands[next(iter(self._hands))]  # the oldest
-            self._hands[key] = self._look(q)[0]
-        return self._hands[key]
+        return remembered(self._hands, q, HAND_CACHE, lambda: self._look(q)[0])
 
     def finger_line(self, q: np.ndarray) -> np.ndarray:
         """The finger line the agent sees at q (scaled (u, v, d), `perception.finger_line`)."""
