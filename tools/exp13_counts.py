@@ -7,12 +7,13 @@ attempts and the retries that grasped (Drake), attempts a placement, and the pla
 so that two variants on the same seed show where they part.
 """
 import argparse
-import json
 from pathlib import Path
+
+from exp13_folder import exp13_part
 
 
 def counts(run: Path) -> dict:
-    placements = json.loads((run / "exp13" / "exp13.json").read_text())["exp13"]["placements"]
+    placements = exp13_part(run)["placements"]
     verdicts = [[a["grasp"] for a in p["attempts"]] for p in placements]
     retries = [g for v in verdicts for g in v[1:]]
     return {"placements": len(placements),
@@ -29,8 +30,6 @@ def main() -> None:
     parser.add_argument("runs", type=Path, nargs="+")
     args = parser.parse_args()
     for run in args.runs:
-        if not (run / "exp13" / "exp13.json").is_file():
-            raise SystemExit(f"{run}: no exp13/exp13.json (run its Exp 13 stage first)")
         c = counts(run)
         print(f"{run}: agent {c['agent']}, Drake {c['drake']} of {c['placements']}; first attempts {c['first_attempts']}; "
               f"retries {c['retries_grasped']} of {c['retries']}; {c['attempts_per_placement']:.2f} attempts a "

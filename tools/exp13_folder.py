@@ -10,12 +10,21 @@ from pps_drake.config import RunConfig, load_run_config
 from pps_drake.logs import quiet_drake
 
 
+def exp13_part(folder: Path) -> dict:
+    """The `exp13` part of a run folder's exp13/exp13.json; a one-line exit if its Exp 13 stage never ran."""
+    path = folder / "exp13" / "exp13.json"
+    if not path.is_file():
+        raise SystemExit(f"{folder}: no exp13/exp13.json (run its Exp 13 stage first)")
+    return json.loads(path.read_text())["exp13"]
+
+
 def load_exp13_run(folder: Path) -> tuple[RunConfig, PPSGraph, dict]:
-    """(config, graph, the `exp13` part of exp13/exp13.json) of a finished run folder; Drake's log quieted."""
+    """(config, graph, `exp13_part`) of a finished run folder; Drake's log quieted."""
+    part = exp13_part(folder)
     quiet_drake()
     config = load_run_config(folder / "config.yaml")
     graph = PPSGraph.load(folder / "graph.npz")
-    return config, graph, json.loads((folder / "exp13" / "exp13.json").read_text())["exp13"]
+    return config, graph, part
 
 
 def block_axes(block) -> tuple[np.ndarray, np.ndarray]:
