@@ -10,8 +10,10 @@ Stages, each in its own place under the output folder:
     analysis  analysis/                            the ground-truth study
 
 A stage writes `<stage>.stage.json` when it ends: the fingerprint of its inputs (its part of the config,
-the seed, the model files' digest, the digests of the files it read) and its wall time. On a rerun a
-stage whose fingerprint is unchanged is skipped; a changed one starts over (its stale checkpoint removed).
+the seed, the model files' digest, the digests of the files it read), the digest of the code that ran it
+and its wall time. On a rerun a stage whose fingerprint is unchanged is skipped (with a warning if other
+code made it); a changed one starts over (its stale checkpoint removed), and so does an unfinished one
+whose checkpoint other code began, so that a stage's records all come from one code.
 Inside a stage the checkpoints of babble, reach, grasp and exp13 keep the work done, so an interrupt loses
 at most the trial in progress. `results.json` holds every figure of `report.md`; it depends only on the
 config and seed (timings and versions live in `stages.json`), so the same config gives the same file.
@@ -73,12 +75,22 @@ def models_digest(root: Path | None = None) -> str:
     return h.hexdigest()
 
 
+def code_digest(root: Path | None = None) -> str:
+    """One digest of every Python source file of this package (default: the one running): the code that
+    makes a stage's records."""
+    root = Path(__file__).parent if root is None else root
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
+
+
 def versions() -> dict:
     import cv2
     import numpy
     import scipy
     return {"drake": version("drake"), "numpy": numpy.__version__, "scipy": scipy.__version__,
-            "opencv": cv2.__version__, "pps_drake": version("pps-drake")}
+            "opencv": cv2.__version__, "pps_drake": version("pps-drake"), "pps_drake code": code_digest()[:12]}
 
 
 class Pipeline:
@@ -129,23 +141,35 @@ class Pipeline:
     def _run(self, until: str) -> dict:
         self.out.mkdir(parents=True, exist_ok=True)
         write_atomic(self.out / "config.yaml", dump_config(self.config))
-        timings = {}
+        timings, code = {}, code_digest()
         for stage in STAGES[: STAGES.index(until) + 1]:
             fingerprint = self._fingerprint(stage)
             saved = self._saved(stage)
+            made_by = saved.get("code")  # None in stamps written before the code was recorded
+            other_code = made_by is not None and made_by != code
             if saved.get("fingerprint") == fingerprint and saved.get("complete"):
-                log.info(f"{stage}: inputs unchanged, skipped (took {saved['wall_time_s']:.0f} s)")
-                timings[stage] = {"wall_time_s": saved["wall_time_s"], "skipped": True}
+                skipped = f"{stage}: inputs unchanged, skipped (took {saved['wall_time_s']:.0f} s)"
+                if other_code:
+                    log.warning(f"{skipped}; made by other code (pps_drake code {made_by[:12]}, this is {code[:12]}):"
+                                f" remove {self._stamp(stage)} to run it with this code")
+                else:
+                    log.info(skipped)
+                timings[stage] = {"wall_time_s": saved["wall_time_s"], "skipped": True, "code": made_by}
                 continue
             if saved and saved.get("fingerprint") != fingerprint:  # ran before with other inputs: start over
                 self._clear(stage)
-            # An interrupted stage with the same inputs resumes from its own checkpoint.
-            write_json(self._stamp(stage), {"fingerprint": fingerprint, "complete": False})
+            elif saved and other_code:  # unfinished: its checkpoint's records would mix two codes
+                log.warning(f"{stage}: its checkpoint was begun by other code (pps_drake code {made_by[:12]}, this is "
+                            f"{code[:12]}): the stage starts over")
+                self._clear(stage)
+            # An interrupted stage with the same inputs and code resumes from its own checkpoint.
+            write_json(self._stamp(stage), {"fingerprint": fingerprint, "code": code, "complete": False})
             start = time.perf_counter()
             getattr(self, f"_{stage}")()
             wall = time.perf_counter() - start
-            write_json(self._stamp(stage), {"fingerprint": fingerprint, "complete": True, "wall_time_s": wall})
-            timings[stage] = {"wall_time_s": wall, "skipped": False}
+            write_json(self._stamp(stage), {"fingerprint": fingerprint, "code": code, "complete": True,
+                                            "wall_time_s": wall})
+            timings[stage] = {"wall_time_s": wall, "skipped": False, "code": code}
             log.info(f"{stage}: done in {wall:.0f} s")
         results = collect_results(self.out, self.config)
         write_json(self.out / "results.json", results)

@@ -2,13 +2,14 @@
 import dataclasses
 import json
 import logging
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pps_drake.cli import main
 from pps_drake.config import BabbleSettings, RunConfig, dump_config, load_run_config
-from pps_drake.pipeline import Pipeline, load_profile, models_digest, profile_path
+from pps_drake.pipeline import Pipeline, code_digest, load_profile, models_digest, profile_path
 from pps_drake.sweep import metrics, parse_seeds, spread, sweep
 
 
@@ -64,6 +65,42 @@ def test_a_changed_model_file_changes_the_stages_fingerprint(tmp_path, monkeypat
     table = models / "table.sdf"
     table.write_text(table.read_text().replace("1e7", "1e8"))
     assert run._fingerprint("babble") != before
+
+
+def test_a_changed_source_file_changes_the_code_digest(tmp_path):
+    import shutil
+
+    import pps_drake
+    code = tmp_path / "pps_drake"
+    shutil.copytree(Path(pps_drake.__file__).parent, code)
+    assert code_digest(code) == code_digest()
+    agent = code / "agent" / "reach.py"
+    agent.write_text(agent.read_text() + "\n# changed\n")
+    assert code_digest(code) != code_digest()
+
+
+def test_a_stage_that_other_code_made_is_named_and_one_it_left_unfinished_starts_over(tmp_path, caplog, monkeypatch):
+    """A stage's records all come from one code: a finished stage is kept, with a warning naming the code
+    that made it; an unfinished one is not resumed by other code."""
+    from pps_drake import pipeline
+    caplog.set_level(logging.INFO, logger="pps_drake")
+    quick = load_profile("quick")
+    config = dataclasses.replace(quick, babble=dataclasses.replace(quick.babble, nodes=300))
+    out = tmp_path / "run"
+    Pipeline(config, out).run(until="babble")
+    stamp = json.loads((out / "babble.stage.json").read_text())
+    assert stamp["code"] == code_digest() and stamp["complete"]
+    monkeypatch.setattr(pipeline, "code_digest", lambda root=None: "0" * 64)
+    Pipeline(config, out).run(until="babble")
+    assert caplog.messages[-1].startswith("babble: inputs unchanged, skipped")
+    assert f"made by other code (pps_drake code {code_digest()[:12]}, this is {'0' * 12})" in caplog.messages[-1]
+    assert json.loads((out / "stages.json").read_text())["stages"]["babble"]["code"] == code_digest()
+    assert f"skipped (inputs unchanged; made by pps_drake code {code_digest()[:12]})" in (out / "report.md").read_text()
+    (out / "babble.stage.json").write_text(json.dumps({**stamp, "complete": False}))  # as if interrupted
+    Pipeline(config, out).run(until="babble")
+    assert any("begun by other code" in m and "starts over" in m for m in caplog.messages)
+    assert caplog.messages[-1].startswith("babble: done")
+    assert json.loads((out / "babble.stage.json").read_text())["code"] == "0" * 64
 
 
 def test_reproduce_from_the_command_line_writes_the_report(tmp_path, capsys):

@@ -69,7 +69,9 @@ def report_markdown(results: dict, timings: dict, versions: dict) -> str:
     lines += ["## Figures", ""] + [f"- [{label}]({path})" for path, label in FIGURES] + [""]
     lines += ["## Stages, versions and config", "", "| stage | wall time | |", "| --- | --- | --- |"]
     for stage, t in timings.items():
-        lines.append(f"| {stage} | {t['wall_time_s']:.0f} s | {'skipped (inputs unchanged)' if t['skipped'] else 'ran'} |")
+        made_by = (t.get("code") or "")[:12]
+        other = f"; made by pps_drake code {made_by}" if made_by and made_by != versions.get("pps_drake code") else ""
+        lines.append(f"| {stage} | {t['wall_time_s']:.0f} s | {f'skipped (inputs unchanged{other})' if t['skipped'] else 'ran'} |")
     lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()) + ".", "", "```yaml",
               results["config"].rstrip(), "```", ""]
     return "\n".join(lines)
