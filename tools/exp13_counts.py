@@ -3,8 +3,9 @@
     python tools/exp13_counts.py RUN_DIR [RUN_DIR ...]
 
 For each `reproduce` folder: the placements ending in a grasp by the agent and by Drake, the first
-attempts and the retries that grasped (Drake), attempts a placement, and the placements Drake has failing,
-so that two variants on the same seed show where they part.
+attempts and the retries that grasped (Drake), attempts a placement, the placements Drake has failing, and
+those where the agent's last verdict (grasp or not) is not Drake's, so that two variants on the same seed
+show where they part.
 """
 import argparse
 from pathlib import Path
@@ -22,7 +23,9 @@ def counts(run: Path) -> dict:
             "first_attempts": sum(v[0]["truth"] == "grasp" for v in verdicts),
             "retries": len(retries), "retries_grasped": sum(g["truth"] == "grasp" for g in retries),
             "attempts_per_placement": sum(map(len, verdicts)) / max(len(verdicts), 1),
-            "failed": [p["placement_index"] for p, v in zip(placements, verdicts) if v[-1]["truth"] != "grasp"]}
+            "failed": [p["placement_index"] for p, v in zip(placements, verdicts) if v[-1]["truth"] != "grasp"],
+            "disagreeing": [p["placement_index"] for p, v in zip(placements, verdicts)
+                            if (v[-1]["agent"] == "grasp") != (v[-1]["truth"] == "grasp")]}
 
 
 def main() -> None:
@@ -33,7 +36,7 @@ def main() -> None:
         c = counts(run)
         print(f"{run}: agent {c['agent']}, Drake {c['drake']} of {c['placements']}; first attempts {c['first_attempts']}; "
               f"retries {c['retries_grasped']} of {c['retries']}; {c['attempts_per_placement']:.2f} attempts a "
-              f"placement; failing by Drake {c['failed']}")
+              f"placement; failing by Drake {c['failed']}; verdicts disagreeing {c['disagreeing']}")
 
 
 if __name__ == "__main__":
