@@ -264,6 +264,25 @@ def test_a_path_keeps_off_the_nodes_it_is_told_to_avoid(small_graph):
     assert np.isinf(path_avoiding(graph, np.ones(graph.n_nodes, bool))[0][goal])  # all avoided: unreachable
 
 
+def test_the_nodes_and_edges_avoided_are_those_in_any_cell_exp4_ranks_with_its_choice(small_graph):
+    graph = small_graph[0]
+    target = np.zeros(graph.image_shape, bool)  # block-sized, where many hands are; a thin depth range
+    u, v = np.round(np.nanmean(graph.palm_center[:, :2], axis=0)).astype(int)
+    target[v - 8:v + 8, u - 3:u + 3] = True
+    depth = np.full(2, np.nanmedian(graph.hand_depth_range[:, 0]))
+    one = {cell: {"mask": "palm", "cell": cell} for cell in ("mask_and_depth", "mask_only")}
+    both = {"mask": "palm", "cell": "mask_only", "avoid_cells": ["mask_and_depth", "mask_only"]}
+    assert approach.bump_cells(both) == ["mask_and_depth", "mask_only"]
+    assert approach.bump_cells(one["mask_only"]) == ["mask_only"]
+    nodes = {k: approach.bumping_nodes(graph, target, depth, p) for k, p in one.items()}
+    assert nodes["mask_and_depth"].any() and nodes["mask_only"].any()
+    np.testing.assert_array_equal(approach.bumping_nodes(graph, target, depth, both),
+                                  nodes["mask_and_depth"] | nodes["mask_only"])
+    edges = {k: approach.bumping_edges(graph, target, depth, p) for k, p in one.items()}
+    np.testing.assert_array_equal(approach.bumping_edges(graph, target, depth, both),
+                                  edges["mask_and_depth"] | edges["mask_only"])
+
+
 def edge_sweeping_past_its_ends(graph):
     """An edge (i, j) whose swept area holds pixels that neither end's hand covers, and those pixels."""
     for i, j in graph.edges:

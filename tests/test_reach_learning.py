@@ -52,6 +52,20 @@ def test_intersection_tables_and_the_chosen_property():
     assert (chosen["mask"], chosen["cell"]) == ("hand", "mask_and_depth")  # 7 of 7 beats 7 of 10
 
 
+def test_the_bump_prone_cells_are_the_chosen_one_and_any_of_any_mask_that_bumps_as_often_as_not():
+    empty = {c: [0, 0] for c in reach.CELLS}
+    tables = {"palm": {**empty, "mask_and_depth": [2, 3], "mask_only": [2, 3], "depth_only": [8, 32]},
+              "hand": {**empty, "neither": [6, 12]}, "edge": {**empty, "depth_only": [14, 37]}}
+    chosen = reach.choose_property(tables)
+    assert chosen["cell"] == "mask_only"  # 2 of 3 either way: chosen by its name alone
+    assert reach.bump_prone_cells(tables, chosen) == ["mask_and_depth", "mask_only", "neither"]  # 7/14 = 1/2
+    tables["hand"]["neither"] = [5, 12]  # 6/14
+    tables["palm"]["mask_and_depth"] = [1, 3]  # 2/5
+    assert reach.bump_prone_cells(tables, reach.choose_property(tables)) == ["mask_only"]
+    tables = {kind: dict(empty) for kind in tables}  # nothing seen: the default choice alone
+    assert reach.bump_prone_cells(tables, reach.choose_property(tables)) == ["mask_and_depth"]
+
+
 def test_candidate_final_nodes_equal_a_brute_force_check(small_graph):
     graph, _, _ = small_graph
     target, depth = graph.hand_mask(10), graph.hand_depth_range[10]

@@ -132,18 +132,24 @@ def approach_goals(target: np.ndarray, direction: np.ndarray, offsets: np.ndarra
     return np.asarray(target, float)[None] - np.asarray(offsets, float)[:, None] * np.asarray(direction, float)[None]
 
 
+def bump_cells(prop: dict) -> list[str]:
+    """The intersection cells that Exp 4's property says bump: its chosen cell, and with `avoid_cells` (from
+    `reach.bump_prone_cells`) every cell where its bumps were at least as likely as not."""
+    return sorted({prop["cell"], *prop.get("avoid_cells", ())})
+
+
 def bumping_nodes(graph: PPSGraph, target_mask: np.ndarray, target_range: np.ndarray, prop: dict) -> np.ndarray:
-    """The nodes whose stored hand percept has Exp 4's chosen intersection property (cell) with the target:
+    """The nodes whose stored hand percept has Exp 4's intersection property (`bump_cells`) with the target:
     where the hand would meet it on the way in. The hand mask, not the palm's, as the whole hand bumps."""
     meets = graph.intersecting_nodes(target_mask, target_range, kind="hand")
     cells = np.array([reach.cell(m, d) for m, d in zip(meets["mask"], meets["depth"])])
-    return cells == prop["cell"]
+    return np.isin(cells, bump_cells(prop))
 
 
 def bumping_edges(graph: PPSGraph, target_mask: np.ndarray, target_range: np.ndarray, prop: dict,
                   skip: np.ndarray | None = None) -> np.ndarray:
     """The edges whose swept-edge percept s_ij (the convex hull of both hand masks and their joint depth
-    range, section 4.1.1; one of Exp 4's three percepts) has Exp 4's chosen intersection property with the
+    range, section 4.1.1; one of Exp 4's three percepts) has Exp 4's intersection property (`bump_cells`) with the
     target: where the hand would sweep through it between two nodes that each keep off it. Edges with an
     end in `skip` (nodes avoided anyway) are not tested, and are False."""
     edges = graph.edges
@@ -161,7 +167,8 @@ def bumping_edges(graph: PPSGraph, target_mask: np.ndarray, target_range: np.nda
     low = np.fmin(boxes[edges[:, 0], :2], boxes[edges[:, 1], :2])
     high = np.fmax(boxes[edges[:, 0], 2:], boxes[edges[:, 1], 2:])
     near = (low <= pixels.max(axis=0)).all(axis=1) & (high >= pixels.min(axis=0)).all(axis=1)  # NaN: not near
-    if prop["cell"] == "mask_and_depth":
+    avoided = bump_cells(prop)
+    if avoided == ["mask_and_depth"]:
         near &= meets_depth  # the only mask meets that can matter
     # an end whose own hand mask meets the target needs no hull: s_ij holds both masks
     end_meets = graph.intersecting_nodes(target_mask, target_range, kind="hand")["mask"]
@@ -177,13 +184,13 @@ def bumping_edges(graph: PPSGraph, target_mask: np.ndarray, target_range: np.nda
         cv2.fillConvexPoly(canvas, cv2.convexHull(np.vstack(ends)), 1)
         meets_mask[k] = bool(canvas[v0:v1, u0:u1][box].any())
     cells = np.where(meets_mask, 0, 2) + np.where(meets_depth, 0, 1)  # indices into reach.CELLS, as reach.cell
-    return (cells == reach.CELLS.index(prop["cell"])) & tested
+    return np.isin(cells, [reach.CELLS.index(c) for c in avoided]) & tested
 
 
 def move_bumps(start_hand: tuple, end_hand: tuple, target_mask: np.ndarray, target_range: np.ndarray,
                prop: dict) -> bool:
     """Whether one straight move between two configurations where the agent sees its hand as `start_hand` and
-    `end_hand` (each (mask, depth range)) would meet the target by Exp 4's chosen property: the hand at the
+    `end_hand` (each (mask, depth range)) would meet the target by Exp 4's property (`bump_cells`): the hand at the
     end, or the area swept on the way (s_ij, the convex hull of both hand masks with their joint depth range,
     section 4.1.1), as `bumping_nodes` and `bumping_edges` judge the graph's own nodes and edges."""
     end_mask, end_range = np.asarray(end_hand[0], bool), np.asarray(end_hand[1], float)
@@ -191,7 +198,7 @@ def move_bumps(start_hand: tuple, end_hand: tuple, target_mask: np.ndarray, targ
     target_mask = np.asarray(target_mask, bool)
     cells = [reach.cell(bool((m & target_mask).any()), bool(ranges_meet(r, target_range)))
              for m, r in ((end_mask, end_range), (swept, swept_range))]
-    return prop["cell"] in cells
+    return any(c in bump_cells(prop) for c in cells)
 
 
 def path_avoiding(graph: PPSGraph, avoid: np.ndarray,

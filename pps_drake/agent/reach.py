@@ -107,6 +107,14 @@ def choose_property(tables: dict) -> dict:
     return {"mask": kind, "cell": c, "p_bump_smoothed": p, "bumps": bumps, "trials": tables[kind][c][1]}
 
 
+def bump_prone_cells(tables: dict, chosen: dict) -> list[str]:
+    """The chosen cell and every intersection cell, of any mask, where Exp 4 saw a bump at least as likely as
+    not (smoothed P(bump), as `choose_property` scores it, at least 1/2). The paper's choice is the likeliest
+    cell alone; a close second, or a tie that `choose_property` settles by the cells' names, bumps too."""
+    return sorted({chosen["cell"]} | {c for kind in MASK_KINDS for c, (b, n) in tables[kind].items()
+                                      if n > 0 and (b + 1) / (n + 2) >= 0.5})
+
+
 def candidate_final_nodes(graph: PPSGraph, target_mask, target_range, prop: dict) -> np.ndarray:
     """The nodes n_f whose stored percept has the chosen intersection property with the target (eq. 11)."""
     if prop["mask"] == "edge":

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pps_drake.agent import grasp
+from pps_drake.agent import grasp, reach
 from pps_drake.agent.approach import INGREDIENTS, GrownNodes, Ingredients
 from pps_drake.agent.graph import PPSGraph
 from pps_drake.config import RunConfig, stage_fingerprint
@@ -147,7 +147,9 @@ class Exp13Experiment:
         self.make_runner = make_runner or RunnerFactory.of(config, graph)
         self.progress = progress or (lambda *a: None)
         self.boundary = reach_results["exp2"]["learned_boundary"]
-        self.prop = reach_results["exp4"]["chosen"]
+        chosen = reach_results["exp4"]["chosen"]
+        # Exp 4's property, and every cell where it saw bumps at least as often as not: the avoidance shuns them
+        self.prop = {**chosen, "avoid_cells": reach.bump_prone_cells(reach_results["exp4"]["tables"], chosen)}
         self.trials = len(reach_results["exp7"]["trials"])
         digest = hashlib.sha256(json.dumps([self.boundary, self.prop]).encode()).hexdigest()[:16]
         fingerprint = (stage_fingerprint(config, "exp13")
