@@ -147,9 +147,11 @@ class Exp13Experiment:
         self.make_runner = make_runner or RunnerFactory.of(config, graph)
         self.progress = progress or (lambda *a: None)
         self.boundary = reach_results["exp2"]["learned_boundary"]
-        chosen = reach_results["exp4"]["chosen"]
+        chosen, tables = reach_results["exp4"]["chosen"], reach_results["exp4"].get("tables")
         # Exp 4's property, and every cell where it saw bumps at least as often as not: the avoidance shuns them
-        self.prop = {**chosen, "avoid_cells": reach.bump_prone_cells(reach_results["exp4"]["tables"], chosen)}
+        # (reach results that kept no tables: the chosen cell alone)
+        avoid = reach.bump_prone_cells(tables, chosen) if tables else [chosen["cell"]]
+        self.prop = {**chosen, "avoid_cells": avoid}
         self.trials = len(reach_results["exp7"]["trials"])
         digest = hashlib.sha256(json.dumps([self.boundary, self.prop]).encode()).hexdigest()[:16]
         fingerprint = (stage_fingerprint(config, "exp13")
