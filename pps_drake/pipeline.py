@@ -173,9 +173,10 @@ class Pipeline:
             log.info(f"{stage}: done in {wall:.0f} s")
         results = collect_results(self.out, self.config)
         write_json(self.out / "results.json", results)
-        write_json(self.out / "stages.json", {"stages": timings, "versions": versions()})
+        current = versions()  # once: it digests the package's sources
+        write_json(self.out / "stages.json", {"stages": timings, "versions": current})
         from pps_drake.report.tables import report_markdown
-        write_atomic(self.out / "report.md", report_markdown(results, timings, versions()))
+        write_atomic(self.out / "report.md", report_markdown(results, timings, current))
         return results
 
     # ---- the stages -------------------------------------------------------------------------------

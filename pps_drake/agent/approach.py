@@ -198,7 +198,7 @@ def move_bumps(start_hand: tuple, end_hand: tuple, target_mask: np.ndarray, targ
     target_mask = np.asarray(target_mask, bool)
     cells = [reach.cell(bool((m & target_mask).any()), bool(ranges_meet(r, target_range)))
              for m, r in ((end_mask, end_range), (swept, swept_range))]
-    return any(c in bump_cells(prop) for c in cells)
+    return not set(cells).isdisjoint(bump_cells(prop))
 
 
 def path_avoiding(graph: PPSGraph, avoid: np.ndarray,
