@@ -67,6 +67,7 @@ def test_exp13_counts_reads_first_attempts_retries_and_failures(tmp_path):
     assert result.returncode == 0, result.stderr
     assert ("agent 3, Drake 2 of 3; first attempts 1; retries 1 of 2; 1.67 attempts a placement; "
             "failing by Drake [1]; verdicts disagreeing [1]") in result.stdout
+    assert "by Drake: first attempts bump 2, grasp 1; retries grasp 1, weak_grasp 1" in result.stdout
     missing = subprocess.run([sys.executable, str(TOOLS / "exp13_counts.py"), str(tmp_path)],
                              capture_output=True, text=True, timeout=60)
     assert missing.returncode != 0 and "no exp13/exp13.json" in missing.stderr

@@ -5,9 +5,10 @@
 For each `reproduce` folder: the placements ending in a grasp by the agent and by Drake, the first
 attempts and the retries that grasped (Drake), attempts a placement, the placements Drake has failing, and
 those where the agent's last verdict (grasp or not) is not Drake's, so that two variants on the same seed
-show where they part.
+show where they part; then how the first attempts and the retries ended by Drake (the five-way outcome).
 """
 import argparse
+from collections import Counter
 from pathlib import Path
 
 from exp13_folder import exp13_part
@@ -25,7 +26,14 @@ def counts(run: Path) -> dict:
             "attempts_per_placement": sum(map(len, verdicts)) / max(len(verdicts), 1),
             "failed": [p["placement_index"] for p, v in zip(placements, verdicts) if v[-1]["truth"] != "grasp"],
             "disagreeing": [p["placement_index"] for p, v in zip(placements, verdicts)
-                            if (v[-1]["agent"] == "grasp") != (v[-1]["truth"] == "grasp")]}
+                            if (v[-1]["agent"] == "grasp") != (v[-1]["truth"] == "grasp")],
+            "first_outcomes": Counter(v[0]["truth"] for v in verdicts),
+            "retry_outcomes": Counter(g["truth"] for g in retries)}
+
+
+def outcomes(counted: Counter) -> str:
+    """A five-way tally, likeliest first ("grasp 2, bump 1"), or "none"."""
+    return ", ".join(f"{k} {n}" for k, n in sorted(counted.items(), key=lambda kn: (-kn[1], kn[0]))) or "none"
 
 
 def main() -> None:
@@ -37,6 +45,7 @@ def main() -> None:
         print(f"{run}: agent {c['agent']}, Drake {c['drake']} of {c['placements']}; first attempts {c['first_attempts']}; "
               f"retries {c['retries_grasped']} of {c['retries']}; {c['attempts_per_placement']:.2f} attempts a "
               f"placement; failing by Drake {c['failed']}; verdicts disagreeing {c['disagreeing']}")
+        print(f"  by Drake: first attempts {outcomes(c['first_outcomes'])}; retries {outcomes(c['retry_outcomes'])}")
 
 
 if __name__ == "__main__":
