@@ -18,17 +18,17 @@ def counts(run: Path) -> dict:
     placements = exp13_part(run)["placements"]
     verdicts = [[a["grasp"] for a in p["attempts"]] for p in placements]
     retries = [g for v in verdicts for g in v[1:]]
+    first_outcomes, retry_outcomes = Counter(v[0]["truth"] for v in verdicts), Counter(g["truth"] for g in retries)
     return {"placements": len(placements),
             "agent": sum(v[-1]["agent"] == "grasp" for v in verdicts),
             "drake": sum(v[-1]["truth"] == "grasp" for v in verdicts),
-            "first_attempts": sum(v[0]["truth"] == "grasp" for v in verdicts),
-            "retries": len(retries), "retries_grasped": sum(g["truth"] == "grasp" for g in retries),
+            "first_attempts": first_outcomes["grasp"],
+            "retries": len(retries), "retries_grasped": retry_outcomes["grasp"],
             "attempts_per_placement": sum(map(len, verdicts)) / max(len(verdicts), 1),
             "failed": [p["placement_index"] for p, v in zip(placements, verdicts) if v[-1]["truth"] != "grasp"],
             "disagreeing": [p["placement_index"] for p, v in zip(placements, verdicts)
                             if (v[-1]["agent"] == "grasp") != (v[-1]["truth"] == "grasp")],
-            "first_outcomes": Counter(v[0]["truth"] for v in verdicts),
-            "retry_outcomes": Counter(g["truth"] for g in retries)}
+            "first_outcomes": first_outcomes, "retry_outcomes": retry_outcomes}
 
 
 def outcomes(counted: Counter) -> str:
