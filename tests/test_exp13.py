@@ -95,6 +95,20 @@ def test_a_blind_approach_goes_on_to_its_next_goal_from_the_predicted_palm():
     assert steps > 0 and np.linalg.norm(palm_seen(q) - goals[1]) < 2.0  # open loop on the prediction
 
 
+def test_the_servo_halves_a_step_the_robot_refuses_and_never_takes_it_blind():
+    def moves_to(q):
+        return q[0] <= 0.4  # beyond, the arm would meet the robot's own body
+    q0 = np.zeros(7)
+    goal = palm_seen(np.array([1.0, 0, 0, 0, 0, 0, 0]))
+    jacobian = lambda q: central_difference_jacobian(q, palm_seen, 0.05)  # noqa: E731
+    free, free_residual, *_ = servo(q0, goal, palm_seen, jacobian, 10, 0.5, 0.3, LOWER, UPPER, blind=True)
+    q, residual, steps, *_ = servo(q0, goal, palm_seen, jacobian, 10, 0.5, 0.3, LOWER, UPPER, blind=True,
+                                   moves_to=moves_to)
+    assert free[0] > 0.4 and free_residual < 0.5  # unrefused, the goal is reached
+    assert 0 < steps < 10 and 0.2 < q[0] <= 0.4  # refused: it came as near as the robot goes, then stopped
+    assert residual == pytest.approx(np.linalg.norm(palm_seen(q) - goal)) and residual > 0.5
+
+
 def test_the_servo_keeps_its_last_jacobian_where_a_new_one_cannot_be_probed():
     q0 = np.full(7, 0.3)
     goal = palm_seen(q0 + np.array([0.3, -0.2, 0.3, 0.2, -0.3, 0.2, 0.1]))
@@ -358,6 +372,18 @@ def test_the_palm_and_finger_line_at_a_configuration_are_looked_at_once_and_are_
         prober._sights[k.to_bytes(4, "little")] = prober._sights[q.tobytes()]
     prober.observe(q + 0.01)
     assert len(prober._sights) == probe.SIGHT_CACHE and q.tobytes() not in prober._sights
+
+
+def test_the_robot_refuses_a_move_off_the_graph_into_its_own_body_and_is_asked_once(small_graph, truth):
+    from pps_drake.sim.probe import SmallMoveProber
+    graph, _, config = small_graph
+    prober = SmallMoveProber(config, graph.self_model, 300.0)
+    folded = np.array([0.16, 0.98, -1.05, 1.58, 2.89, -0.08, -0.44])  # the forearm in the pedestal
+    assert prober.moves_to(graph.q[graph.home]) and not prober.moves_to(folded)
+    assert prober.moves_to(folded) == truth.self_collision_free(folded)
+    assert len(prober._moves) == 2 and prober.frames == 0  # asking renders nothing
+    prober.moves_to(np.array(folded.tolist()))
+    assert len(prober._moves) == 2
 
 
 def test_a_move_off_the_graph_bumps_where_its_swept_area_or_its_end_meets_the_target(small_graph):

@@ -73,6 +73,23 @@ def test_exp13_counts_reads_first_attempts_retries_and_failures(tmp_path):
     assert missing.returncode != 0 and "no exp13/exp13.json" in missing.stderr
 
 
+def test_self_collision_evidence_names_the_attempts_that_ask_the_arm_into_the_robot(tmp_path):
+    home, folded = RunConfig().world.home_q, [0.16, 0.98, -1.05, 1.58, 2.89, -0.08, -0.44]  # forearm in the pedestal
+    def attempt(k, extra, truth):
+        return {"attempt": k, "extra": extra, "carry": [home], "grasp": {"agent": truth, "truth": truth}}
+    placements = [{"placement_index": 0, "attempts": [attempt(0, [home, folded], "miss"), attempt(1, [home], "grasp")]},
+                  {"placement_index": 1, "attempts": [attempt(0, [home], "bump")]}]
+    run = tmp_path / "run"
+    (run / "exp13").mkdir(parents=True)
+    (run / "config.yaml").write_text(dump_config(RunConfig()))
+    (run / "exp13" / "exp13.json").write_text(json.dumps({"exp13": {"placements": placements}}))
+    result = subprocess.run([sys.executable, str(TOOLS / "self_collision_evidence.py"), str(run)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "1 of 3 attempts ask the arm into the robot's body, 0 of them grasp (Drake); the other 2, 1" in result.stdout
+    assert result.stdout.splitlines()[1].split() == ["0/0"]
+
+
 def test_the_grasp_oracle_descends_onto_a_near_block_and_tilts_toward_a_far_one(small_graph):
     spec = importlib.util.spec_from_file_location("grasp_oracle", TOOLS / "grasp_oracle.py")
     oracle = importlib.util.module_from_spec(spec)

@@ -104,6 +104,14 @@ def test_image_jacobian_matches_finite_differences(truth):
     assert np.allclose(J, numeric, rtol=1e-5, atol=1e-4)
 
 
+def test_the_self_collision_check_asks_about_the_robot_alone(truth):
+    fingers_in_table = np.array([-0.51, -0.04, 0.02, 0.76, -0.43, 1.54, -0.62])  # the table is not the robot
+    assert not truth.config_collision_free(fingers_in_table) and truth.self_collision_free(fingers_in_table)
+    folded = np.array([0.16, 0.98, -1.05, 1.58, 2.89, -0.08, -0.44])  # an Exp 13 servo's goal: forearm in the pedestal
+    assert not truth.self_collision_free(folded) and not truth.config_collision_free(folded)
+    assert truth.self_collision_free(np.asarray(truth.config.home_q))
+
+
 def test_segment_check_catches_a_collision_between_free_endpoints(truth):
     q_above = palm_inverse_kinematics(truth, [0.7, 0.1, truth.config.scene.table_top_z + 0.15], truth.config.home_q)
     assert q_above is not None and truth.config_collision_free(q_above)

@@ -5,7 +5,8 @@
 Each attempt named (attempts count from 0, the first) is run again from where the attempt before left the
 block (rested as the experiment rests it, `exp13.REST_S`) or from its placement, following its recorded
 plan (`replay_plan`). After every move it prints the aperture the agent senses, then by Drake: the palm
-point against the block's centre (across the block's long axis, along it, and up), the block's height
+point against the block's centre (across the block's long axis, level, which a standing block leaves
+undefined; along it; its whole distance from that axis; and up), the block's height
 above the table and its long axis's tilt from the vertical, the gripper's axis from pointing down, the
 finger line against the block's long axis, and the robot bodies touching the block. Drake only scores.
 """
@@ -48,7 +49,9 @@ def main() -> None:
         gripper = gripper_frame.CalcPoseInWorld(plant_context).rotation().matrix()
         length, across = block_axes(block)
         touching = monitor.touching(monitor.GetMyContextFromRoot(world.context)).get(color, set())
+        off_axis = np.linalg.norm(palm - (palm @ length) * length)
         lines.append(f"aperture {percept.q[7]:5.1f} % | palm across {palm @ across:+.3f} along {palm @ length:+.3f} "
+                     f"off axis {off_axis:.3f} "
                      f"up {palm[2]:+.3f} m | block {block.translation()[2] - top:.3f} m up, tilt {degrees(abs(length[2])):3.0f} | "
                      f"gripper from down {degrees(-gripper[2, 2]):3.0f}, fingers to length {degrees(abs(gripper[:, 1] @ length)):3.0f} | "
                      f"touching {', '.join(sorted(touching)) or 'nothing'}")

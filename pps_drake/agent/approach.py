@@ -7,8 +7,9 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
 
 - servo: eq. 13 taken again and again, perceiving the palm after each step, until its centre is within a
   tolerance of the goal (`servo`), instead of one linear step; a joint that a step would push past the
-  limits it babbled within is held and the others take its share (`step_within_limits`), and a start
-  from which the servo leaves a goal far off gives way to the next best (`nearest_in_reach`);
+  limits it babbled within is held and the others take its share (`step_within_limits`), a step that
+  the robot's collision avoidance refuses (the arm into its own body) is halved, never taken blind, and
+  a start from which the servo leaves a goal far off gives way to the next best (`nearest_in_reach`);
 - axis: the approach along the gripper's own axis (Exp 10: cos(m, g) = 1), from a pre-grasp point
   before the target's centre, in a straight final motion into it (`approach_goals`);
 - across: the start chosen among the configurations whose gripper vector is perpendicular to the target's
@@ -247,8 +248,9 @@ def step_within_limits(error: np.ndarray, jacobian: np.ndarray, q: np.ndarray, m
 def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.ndarray],
           jacobian: Callable[[np.ndarray], np.ndarray], iterations: int, tolerance: float, max_step: float,
           lower: np.ndarray, upper: np.ndarray, reuse: np.ndarray | None = None,
-          hold: tuple[int, ...] = (), blind: bool = False,
-          palm: np.ndarray | None = None) -> tuple[np.ndarray, float, int, np.ndarray | None, np.ndarray]:
+          hold: tuple[int, ...] = (), blind: bool = False, palm: np.ndarray | None = None,
+          moves_to: Callable[[np.ndarray], bool] | None = None
+          ) -> tuple[np.ndarray, float, int, np.ndarray | None, np.ndarray]:
     """Eq. 13 closed: q <- q + (goal - c^p(q)) J-hat(q)^+ (`step_within_limits`), perceiving the palm after
     each step, until it is within `tolerance` of the goal or `iterations` steps are made. A step that would lose sight of the
     palm is halved (at most three times); if the palm is still unseen, the servo stops there, or with
@@ -257,7 +259,9 @@ def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.nd
     lose the palm), the last one is kept. `reuse`: a Jacobian to start with instead of probing one; `hold`:
     joints the steps leave where they are (their rows of J-hat taken as zero); `palm`: with `blind`, where
     the palm is if it is unseen at q (the prediction an earlier servo left), so that a blind approach
-    goes on to its next goal.
+    goes on to its next goal; `moves_to`: whether the robot makes a move to a configuration, or its
+    collision avoidance refuses it. A refused step is halved as an unseen one is, and never taken blind:
+    if every halving is refused, the servo stops where it is.
 
     Returns (q, the palm's remaining distance to the goal (predicted, if unseen), the steps made, the last
     Jacobian, the palm seen or predicted at q)."""
@@ -285,13 +289,15 @@ def servo(q: np.ndarray, goal: np.ndarray, observe: Callable[[np.ndarray], np.nd
         dq = step_within_limits(error, jac, q, max_step, lower, upper)
         for halving in range(4):
             candidate = np.clip(q + dq * 0.5 ** halving, lower, upper)
+            if moves_to is not None and not moves_to(candidate):
+                continue
             seen_there, seen = observe(candidate), True
             if np.isfinite(seen_there).all():
                 break
         else:
-            if not blind:
-                return q, float(np.linalg.norm(error)), step, jac, current
             candidate = np.clip(q + dq, lower, upper)
+            if not blind or (moves_to is not None and not moves_to(candidate)):
+                return q, float(np.linalg.norm(error)), step, jac, current
             seen_there, seen = current + (candidate - q) @ jac, False
         q, current = candidate, np.asarray(seen_there, float)
     return q, float(np.linalg.norm(np.asarray(goal, float) - current)), iterations, jac, current
@@ -586,7 +592,7 @@ class Exp13Planner:
                 q, residual, made, jac, palm = servo(q, goal, self.jacobians.observe, self.jacobians.probe,
                                                      iterations, s.servo_tolerance_px, s.servo_max_step, lower,
                                                      upper, reuse=None if k == 0 else jac, hold=hold,
-                                                     blind=use.servo, palm=palm)
+                                                     blind=use.servo, palm=palm, moves_to=self.jacobians.moves_to)
                 extra.append(q.copy())
                 residuals.append(residual)
                 steps.append(made)
@@ -610,7 +616,7 @@ class Exp13Planner:
                 q_lift, residual, _, jac, palm = servo(q_lift, centre + height * TOWARD_CAMERA, self.jacobians.observe,
                                                        self.jacobians.probe, s.lift_iterations, s.servo_tolerance_px,
                                                        s.servo_max_step, lower, upper, reuse=jac, hold=chosen.hold,
-                                                       blind=use.servo, palm=palm)
+                                                       blind=use.servo, palm=palm, moves_to=self.jacobians.moves_to)
                 carry.append(q_lift.copy())
             carry_path = carry_route(graph, self.palm, carry[-1], centre, TOWARD_CAMERA, height)
             lift = {"height_px": float(height), "residual_px": float(residual),

@@ -128,6 +128,10 @@ class JacobianSource:
         """The palm centre (scaled) the agent sees after moving to q."""
         return self.prober.observe(np.asarray(q, float))
 
+    def moves_to(self, q: np.ndarray) -> bool:
+        """Whether the robot goes to q when asked, or its collision avoidance refuses the move."""
+        return bool(self.prober.moves_to(np.asarray(q, float)))
+
     def hand(self, q: np.ndarray):
         """The hand percept (`perception.HandPercept`) the agent sees after moving to q."""
         return self.prober.hand(np.asarray(q, float))

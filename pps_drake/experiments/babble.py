@@ -5,8 +5,10 @@ is rejected if it breaks a joint limit, if the hand would leave the field of vie
 configuration or the straight joint-space motion to it collides with the table or the robot's own body.
 These checks ask Drake's kinematics and collision checker (`GroundTruth`): the analog of the paper's
 "manufacturer-provided forward kinematics model ... used nowhere else", and indeed used nowhere else
-by the agent. Accepted steps are executed by the agent in the kinematic world, which takes a percept at
-each new node; the agent's perception turns it into the node's stored masks, depth ranges and centres.
+by the agent (the robot's controller asks it once more, to refuse a move off the graph into the robot's
+own body: `probe.SmallMoveProber.moves_to`, Exp 13). Accepted steps are executed by the agent in the
+kinematic world, which takes a percept at each new node; the agent's perception turns it into the node's
+stored masks, depth ranges and centres.
 
 Babbling checkpoints every `checkpoint_every` nodes; a rerun with the same config and seed resumes from
 the checkpoint and gives the same graph as an uninterrupted run.

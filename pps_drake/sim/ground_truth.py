@@ -1,19 +1,22 @@
 """Drake's ground truth: what the simulator knows and the agent does not.
 
-The agent never reads this module (tests/test_firewall.py checks the imports). It serves two users:
+The agent never reads this module (tests/test_architecture.py checks the imports). It serves three users:
 the babbling sampler's rejection checks (the analog of the paper's "manufacturer-provided forward
-kinematics model ... used nowhere else"), and the scoring and analysis layers.
+kinematics model ... used nowhere else"), the robot's own collision avoidance, which refuses a move off
+the graph into the robot's own body (`probe.SmallMoveProber.moves_to`, Exp 13), and the scoring and
+analysis layers.
 
 - `GroundTruth`: a kinematic model of the same robot and table (its own RobotDiagram), answering the
   3-D palm point, its projection to (u, v, depth), the image Jacobian d(u, v, depth)/dq, and collision
-  checks of a configuration and of a straight joint-space segment (SceneGraphCollisionChecker).
+  checks of a configuration (against everything, or the robot against itself) and of a straight joint-space
+  segment (SceneGraphCollisionChecker).
 """
 from __future__ import annotations
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
+from pydrake.planning import RobotCollisionType, RobotDiagramBuilder, SceneGraphCollisionChecker
 
 from pps_drake.config import WorldConfig
 from pps_drake.sim.camera import camera_intrinsics, camera_pose
@@ -107,6 +110,13 @@ class GroundTruth:
     def config_collision_free(self, q: np.ndarray, aperture: float = 100.0) -> bool:
         """No robot-table, robot-floor or robot self-collision at q."""
         return bool(self.checker.CheckConfigCollisionFree(self.full_q(q, aperture)))
+
+    def self_collision_free(self, q: np.ndarray, aperture: float = 100.0) -> bool:
+        """No part of the robot meets another (its links, torso or pedestal) at q; the table and floor
+        are not asked about."""
+        clearance = self.checker.CalcRobotClearance(self.full_q(q, aperture), 0.0)
+        own = np.array([t == RobotCollisionType.kSelfCollision for t in clearance.collision_types()], bool)
+        return not np.any(np.asarray(clearance.distances())[own] < 0.0) if own.any() else True
 
     def segment_collision_free(self, q_a: np.ndarray, q_b: np.ndarray, aperture: float = 100.0) -> bool:
         """The straight joint-space motion from q_a to q_b is collision free (checked every edge_step_size)."""

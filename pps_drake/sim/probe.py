@@ -4,7 +4,9 @@ At a node, the agent moves each joint by +delta and -delta in turn and observes 
 with the palm marker held, as when the graph is built. The central differences of its own palm centres
 give J-hat (7x3, the paper's layout), with errors of second order in delta instead of the neighbourhood's
 first-order curvature over ~1 rad. It costs 14 moves and frames per node. Exp 13 also looks at its
-finger line there (`finger_line`).
+finger line there (`finger_line`), and its moves off the graph obey the robot's own collision avoidance
+(`moves_to`): the world here holds the arm's percepts, not its contacts, and the kinematic world would
+otherwise let the arm pass through the robot's own body.
 """
 from collections.abc import Callable
 
@@ -13,10 +15,12 @@ import numpy as np
 from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
 from pps_drake.agent.perception import HandPercept, SelfColorModel, finger_line, perceive_hand
 from pps_drake.config import RunConfig
+from pps_drake.sim.ground_truth import GroundTruth
 from pps_drake.sim.world import build_world
 
 HAND_CACHE = 4096  # hand percepts kept by `SmallMoveProber.hand` (a grown node's each; about 20 kB apiece)
 SIGHT_CACHE = 65536  # palm centres and finger lines kept by `SmallMoveProber.sight` (about 300 bytes apiece)
+MOVES_CACHE = 65536  # answers kept by `SmallMoveProber.moves_to`
 
 
 def remembered(cache: dict, q: np.ndarray, limit: int, look: Callable[[], object]) -> object:
@@ -37,9 +41,11 @@ class SmallMoveProber:
         self.world = build_world(config.world.for_babbling())
         self.context = self.world.create_context()
         self.model, self.perception, self.scale = self_model, config.perception, scale
+        self.world_config, self._robot = config.world, None
         self.frames = 0
         self._hands: dict[bytes, HandPercept] = {}  # the hand seen at q, which nothing here changes
         self._sights: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}  # the palm centre and finger line seen at q
+        self._moves: dict[bytes, bool] = {}  # whether the robot goes to q
 
     def _look(self, q: np.ndarray) -> tuple[HandPercept, np.ndarray]:
         self.world.place(self.context, q)
@@ -69,6 +75,16 @@ class SmallMoveProber:
     def finger_line(self, q: np.ndarray) -> np.ndarray:
         """The finger line the agent sees at q (scaled (u, v, d), `perception.finger_line`)."""
         return self.sight(q)[1]
+
+    def moves_to(self, q: np.ndarray) -> bool:
+        """Whether the robot goes to q when the agent asks it to: its controller's collision avoidance (as
+        Baxter's own does, from the manufacturer's model that babbling's checks use) refuses a configuration
+        in which the arm meets the robot's body, its links, torso or pedestal. It knows nothing of the
+        table or the blocks. The agent learns only that the move was refused, as its proprioception would
+        show the arm stopped."""
+        if self._robot is None:
+            self._robot = GroundTruth(self.world_config)
+        return remembered(self._moves, q, MOVES_CACHE, lambda: self._robot.self_collision_free(q))
 
     def jacobian(self, q: np.ndarray, delta: float = 0.05, one_sided: bool = False) -> np.ndarray:
         return central_difference_jacobian(np.asarray(q, float), self.observe, delta, one_sided)
