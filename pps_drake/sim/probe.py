@@ -41,7 +41,7 @@ class SmallMoveProber:
         self.world = build_world(config.world.for_babbling())
         self.context = self.world.create_context()
         self.model, self.perception, self.scale = self_model, config.perception, scale
-        self.world_config, self._robot = config.world, None
+        self._world_config, self._robot = config.world, None
         self.frames = 0
         self._hands: dict[bytes, HandPercept] = {}  # the hand seen at q, which nothing here changes
         self._sights: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}  # the palm centre and finger line seen at q
@@ -83,7 +83,7 @@ class SmallMoveProber:
         table or the blocks. The agent learns only that the move was refused, as its proprioception would
         show the arm stopped."""
         if self._robot is None:
-            self._robot = GroundTruth(self.world_config)
+            self._robot = GroundTruth(self._world_config)
         return remembered(self._moves, q, MOVES_CACHE, lambda: self._robot.self_collision_free(q))
 
     def jacobian(self, q: np.ndarray, delta: float = 0.05, one_sided: bool = False) -> np.ndarray:
