@@ -116,7 +116,7 @@ class GroundTruth:
         are not asked about."""
         clearance = self.checker.CalcRobotClearance(self.full_q(q, aperture), 0.0)
         own = np.array([t == RobotCollisionType.kSelfCollision for t in clearance.collision_types()], bool)
-        return not np.any(np.asarray(clearance.distances())[own] < 0.0) if own.any() else True
+        return not np.any(np.asarray(clearance.distances())[own] < 0.0)
 
     def segment_collision_free(self, q_a: np.ndarray, q_b: np.ndarray, aperture: float = 100.0) -> bool:
         """The straight joint-space motion from q_a to q_b is collision free (checked every edge_step_size)."""
