@@ -25,7 +25,7 @@ from pps_drake.agent.approach import (
     servo,
     walk_back,
 )
-from pps_drake.agent.grasp import seen_at_home
+from pps_drake.agent.grasp import bridged_gaps, seen_at_home
 from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
 from pps_drake.agent.policies import replay_plan
 from pps_drake.config import Exp13Settings, ReachSettings, dump_config
@@ -433,6 +433,24 @@ def test_a_target_its_own_hand_hides_on_the_way_home_is_no_evidence_of_a_lost_gr
     assert score(hidden, 0.6, 20.0, "red")["agent"] == "grasp"
     lost = {**record, "return_hand_meets": [True, False, False], "return_target_seen": [True, False, True]}
     assert score(lost, 0.6, 20.0, "red")["agent"] == "weak_grasp"  # seen away from the hand at home
+
+
+def test_a_block_seen_apart_from_the_hand_before_it_is_seen_with_it_again_was_not_let_go():
+    held, counted = bridged_gaps([True, False, True, False], [True, True, True, True])
+    assert list(held) == [True, False, True, False] and list(counted) == [True, False, True, True]
+    held, counted = bridged_gaps([False, False], [True, True])  # never with the hand: nothing to bridge
+    assert list(counted) == [True, True]
+    record = {"apertures": [100.0, 100.0, 40.0, 40.0, 40.0, 40.0], "commanded_aperture": 100.0, "ious": [0.1],
+              "return_nodes": [5, 4, 3, 0], "return_hand_meets": [True, False, True, True],
+              "return_target_seen": [True, True, True, True],
+              "reflex_active_truth": True, "return_held_truth": [True] * 4,
+              "ground_truth": {"red": {"robot_contact": True, "moved": True}}}
+    assert score(record, 0.6, 20.0, "red")["agent"] == "grasp"  # node 4's stored hand missed the block
+    assert score({**record, "return_hand_meets": [True, False, True, False]}, 0.6, 20.0, "red")["agent"] == "weak_grasp"
+    shut = {**record, "apertures": [*record["apertures"][:-1], 0.2]}  # the hand shut on nothing at home
+    assert score(shut, 0.6, 20.0, "red")["agent"] == "weak_grasp"
+    exp12 = {k: v for k, v in record.items() if k != "return_target_seen"}
+    assert score(exp12, 0.6, 20.0, "red")["agent"] == "weak_grasp"  # Exps 8-12 judge every node, as the paper
 
 
 def test_where_the_hand_is_out_of_view_at_home_a_target_seen_there_lies_where_it_fell(small_graph):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pps_drake.agent.grasp import preshape_configuration
-from pps_drake.agent.policies import Plan
+from pps_drake.agent.policies import Plan, replay_plan
 from pps_drake.experiments.grasp_experiments import score
 from pps_drake.experiments.trial_world import TrialWorld
 from pps_drake.sim.models import block_pose_on_table
@@ -66,6 +66,20 @@ def test_a_closed_hand_goes_home_by_its_carry_route_not_the_way_it_came(small_gr
     assert record["stop_index"] == 3  # the hand closed at the block
     assert record["return_nodes"] == [other, graph.home] and record["carry_path"] == [other, graph.home]
     assert all(record["return_held_truth"]) and outcome(runner, record)["truth"] == "grasp"
+
+
+def test_a_closed_hand_holds_still_at_home_before_its_last_look(small_graph, runner):
+    graph, _, config = small_graph
+    poses = {"red": block_pose_on_table(config.world.scene, X, Y)}
+    plan = dataclasses.replace(top_down_approach(runner, graph, config), stop_at_reflex=20.0, watch_until=2)
+    at_once = runner.trial(poses, lambda objects: plan).to_dict()
+    held = runner.trial(poses, lambda objects: dataclasses.replace(plan, hold_at_home_s=0.5)).to_dict()
+    assert "hold_at_home_s" not in at_once and held["hold_at_home_s"] == 0.5
+    assert replay_plan(held).hold_at_home_s == 0.5
+    assert len(held["apertures"]) == len(at_once["apertures"]) + 1  # home looked at again, after the hold
+    assert held["sim_time"] >= at_once["sim_time"] + 0.5
+    assert held["return_nodes"] == at_once["return_nodes"] and held["return_held_truth"][-1]
+    assert outcome(runner, held)["agent"] == outcome(runner, held)["truth"] == "grasp"
 
 
 def test_a_side_swipe_bumps_the_block_without_a_reflex(small_graph, runner):

@@ -65,6 +65,9 @@ ROLL = grasp.W2  # q^7 rolls the hand about the forearm, barely moving it in the
 # The camera looks down on the table from above it: off the table, toward the camera, along the line of
 # sight (depth falling, the image point kept) is up, within about 30 degrees (scaled (u, v, d)).
 TOWARD_CAMERA = np.array([0.0, 0.0, -1.0])
+# s: a block slipping from the hand as it arrives home falls 0.2 m in 0.2 s, and the fingers, still
+# squeezing, then shut on nothing; holding still this long lets the last look at home see which it was
+HOLD_AT_HOME_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -640,4 +643,4 @@ class Exp13Planner:
         return Plan(path=[int(n) for n in path], n_f=int(path[-1]), extra=prefix + extra, q_f_star=extra[-1],
                          w2=w2, info=info, target_color=self.target_color, watch_until=watched,
                          stop_at_reflex=self.drop_percent, past_own_hand=True,
-                         carry=carry if carry_path else [], carry_path=carry_path)
+                         carry=carry if carry_path else [], carry_path=carry_path, hold_at_home_s=HOLD_AT_HOME_S)

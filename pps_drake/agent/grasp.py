@@ -90,6 +90,21 @@ def shut_at_home(held_at: np.ndarray, known: np.ndarray, home_aperture: float) -
     return held_at, known
 
 
+def bridged_gaps(held_at: np.ndarray, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exp 13: a node of the way home where the block seems apart from the hand, before a node where it is
+    with it again, says nothing: the hand never opened on the way, and a block it let go could not come
+    back into it (the block held there stood out of the stored hand's mask). Such nodes stop counting;
+    run after `shut_at_home`, so that a hand shut on nothing at home ends any bridge. Per node of the
+    return, home last. Returns (held_at, known)."""
+    held_at, known = np.asarray(held_at, bool).copy(), np.asarray(known, bool).copy()
+    met = np.flatnonzero(held_at & known)
+    if len(met):
+        gaps = known & ~held_at
+        gaps[met[-1]:] = False
+        known &= ~gaps
+    return held_at, known
+
+
 def classify_outcome(activated: bool, changed: bool, held_at: np.ndarray, known: np.ndarray | None = None) -> str:
     """Section 5.1.1: after an activation, the return shows the object with the hand at every node
     (grasp), at some (weak grasp) or at none (Palmar bump, if the object did move); without one, the

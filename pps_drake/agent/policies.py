@@ -28,7 +28,9 @@ class Plan:
     `past_own_hand` an apparent change is judged only on the pixels its own hand does not cover then
     (Exp. 13: its hand in front of the target is no change of the target). With `carry_path` (graph nodes
     to home), a hand that closed unbidden after waypoint `watch_until` goes home through the `carry`
-    configurations and then those nodes, not the way it came (Exp. 13's lift and carry)."""
+    configurations and then those nodes, not the way it came (Exp. 13's lift and carry). With `hold_at_home_s`,
+    a hand that closed unbidden holds still that long at home before the last look there (Exp. 13: a block
+    slipping from the hand as it arrives has fallen by then, and the fingers have shut on nothing)."""
     path: list[int]
     n_f: int
     extra: list = field(default_factory=list)
@@ -42,6 +44,7 @@ class Plan:
     past_own_hand: bool = False
     carry: list = field(default_factory=list)
     carry_path: list[int] = field(default_factory=list)
+    hold_at_home_s: float | None = None
 
     def waypoints(self, graph: PPSGraph) -> tuple[list[np.ndarray], list[int]]:
         """The configurations to visit after home, and the graph node of each (-1 for extra ones)."""
@@ -88,7 +91,7 @@ def replay_plan(record: dict) -> Plan:
                 w2=record.get("w2"), info=dict(record.get("info", {})), watch_until=record.get("watch_until"),
                 stop_at_reflex=record.get("stop_at_reflex"), past_own_hand=bool(record.get("past_own_hand", False)),
                 carry=[np.asarray(q, float) for q in record.get("carry", [])],
-                carry_path=[int(n) for n in record.get("carry_path", [])])
+                carry_path=[int(n) for n in record.get("carry_path", [])], hold_at_home_s=record.get("hold_at_home_s"))
 
 
 class JacobianSource:

@@ -41,8 +41,9 @@ def score(record: dict, boundary: float, drop_percent: float, color: str, graph:
     """The agent's outcome from its senses, and the ground truth's, side by side (section 5.1.1). With the
     graph, nodes of the way home that hold no stored hand percept are left out of the agent's check, and
     so are those where the record says the target was not seen (`return_target_seen`, Exp 13); where the
-    hand is out of view at home, a target seen there is not in it (`grasp.seen_at_home`), and a hand shut
-    on nothing at home holds nothing (`grasp.shut_at_home`; both Exp 13)."""
+    hand is out of view at home, a target seen there is not in it (`grasp.seen_at_home`), a hand shut
+    on nothing at home holds nothing (`grasp.shut_at_home`), and a node where the block seems apart from
+    the hand, before one where it is with it again, says nothing (`grasp.bridged_gaps`; all Exp 13)."""
     apertures = np.asarray(record["apertures"], float)
     activated = grasp.reflex_activated(apertures, np.full(len(apertures), record["commanded_aperture"]),
                                        drop_percent)
@@ -55,6 +56,7 @@ def score(record: dict, boundary: float, drop_percent: float, color: str, graph:
         if stored is not None:
             held_at, known = grasp.seen_at_home(held_at, known, stored, seen)
         held_at, known = grasp.shut_at_home(held_at, known, float(apertures[-1]))
+        held_at, known = grasp.bridged_gaps(held_at, known)
     agent = grasp.classify_outcome(activated, changed, held_at, known)
     t = record["ground_truth"][color]
     truth = grasp.classify_outcome(record["reflex_active_truth"], t["robot_contact"] and t["moved"],

@@ -118,7 +118,8 @@ class TrialWorld:
         (IOU under `apparent_change_iou`; with `plan.past_own_hand`, on the pixels its hand leaves visible)
         or arriving at the end sends it back home along the path. If home does not confirm the change (an
         occlusion), the trajectory runs again, past that waypoint. A hand that closed unbidden after
-        `plan.watch_until` goes home by `plan.carry_waypoints` if the plan has them (Exp 13). Every
+        `plan.watch_until` goes home by `plan.carry_waypoints` if the plan has them, and holds still there
+        `plan.hold_at_home_s` before its last look, Drake's truth taken then too (Exp 13). Every
         percept's aperture is kept (the Palmar reflex is sensed through it), and on the last way home the
         target's mask and depth range at each graph node (the grasp check of section 5.1.1).
         """
@@ -159,6 +160,12 @@ class TrialWorld:
                 apertures.append(float(final_percept.q[7]))
                 if n >= 0 and hues:
                     way_home.append((n, final_percept, self._held_truth(plan.target_color)))
+            if closed and plan.hold_at_home_s:  # still at home a while, then look there again
+                self.simulator.AdvanceTo(self.context.get_time() + plan.hold_at_home_s)
+                final_percept = self._go(home_q, aperture, may_be_kinematic=False)
+                apertures.append(float(final_percept.q[7]))
+                if way_home and way_home[-1][0] == graph.home:
+                    way_home[-1] = (graph.home, final_percept, self._held_truth(plan.target_color))
             final = [object_mask_by_hue(final_percept.rgb, graph.self_model, h, self.perception) for h in hues]
             ious = [iou(a, b) for a, b in zip(initial, final)]
             confirmed = any(v < self.settings.apparent_change_iou for v in ious)
@@ -217,6 +224,7 @@ class TrialWorld:
             past_own_hand=plan.past_own_hand, info=plan.info,
             carry=[np.asarray(q).tolist() for q in plan.carry] if plan.carry_path else None,
             carry_path=[int(n) for n in plan.carry_path] if plan.carry_path else None,
+            hold_at_home_s=plan.hold_at_home_s,
             n_waypoints=last, executed_path=path[: stop + 1], stop_index=stop,
             change_seen_at=triggered, occlusion_reruns=occlusions,
             object_hues=[o.hue for o in objects], ious=ious,
