@@ -99,9 +99,7 @@ def bridged_gaps(held_at: np.ndarray, known: np.ndarray) -> tuple[np.ndarray, np
     held_at, known = np.asarray(held_at, bool).copy(), np.asarray(known, bool).copy()
     met = np.flatnonzero(held_at & known)
     if len(met):
-        gaps = known & ~held_at
-        gaps[met[-1]:] = False
-        known &= ~gaps
+        known[:met[-1]] &= held_at[:met[-1]]
     return held_at, known
 
 
