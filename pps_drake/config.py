@@ -186,6 +186,10 @@ class Exp13Settings:
     # Exp 10's best bin for the gripper vector against the target's major axis, C(g, o) ~ 0: the start is
     # chosen among the configurations whose |C(g, o)| is under this, if there are any
     across_cosine: float = 0.25
+    # A target whose major axis lies more than this many degrees from the line of sight is lying on the table:
+    # the start is then chosen among the configurations whose gripper vector points within this many degrees
+    # of straight down into the table (away from the camera), if there are any. 45: halfway.
+    from_above_deg: float = 45.0
     # The start is chosen among the configurations whose gripper vector, made level, lies within this many
     # degrees of a normal of the target's top face (its yaw), if there are any: the pads close on two faces
     face_tolerance_deg: float = 10.0
@@ -347,6 +351,7 @@ class RunConfig:
         _check(e.servo_tolerance_px > 0 and 0 < e.servo_max_step <= 1.0,
                "exp13.servo_tolerance_px must be positive and exp13.servo_max_step within (0, 1] rad")
         _check(0.0 < e.across_cosine <= 1.0, f"exp13.across_cosine must be within (0, 1], not {e.across_cosine}")
+        _check(0.0 < e.from_above_deg < 90.0, f"exp13.from_above_deg must be within (0, 90) degrees, not {e.from_above_deg}")
         _check(0.0 < e.face_tolerance_deg <= 45.0,
                f"exp13.face_tolerance_deg must be within (0, 45] degrees, not {e.face_tolerance_deg}")
         _check(e.roll_candidates >= 2 and 0 <= e.roll_tolerance < 1,

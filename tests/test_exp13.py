@@ -17,6 +17,7 @@ from pps_drake.agent.approach import (
     carry_route,
     face_offsets,
     first_kept,
+    from_above,
     level_roll,
     path_avoiding,
     preferred,
@@ -28,7 +29,8 @@ from pps_drake.agent.approach import (
 from pps_drake.agent.grasp import bridged_gaps, seen_at_home
 from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
 from pps_drake.agent.policies import replay_plan
-from pps_drake.config import Exp13Settings, ReachSettings, dump_config
+from pps_drake.config import Exp13Settings, ReachSettings, RunConfig, dump_config
+from pps_drake.errors import ConfigError
 from pps_drake.experiments.exp13 import Exp13Experiment, Waves
 from pps_drake.experiments.grasp_experiments import score
 from pps_drake.experiments.trial_world import TrialWorld
@@ -244,6 +246,20 @@ def test_a_start_faces_the_target_when_its_level_gripper_vector_runs_along_a_fac
     level = np.array([1.0, 0.0, 0.0])
     assert face_offsets((level + 0.5 * axis)[None], axis, 0.0)[0] == pytest.approx(0.0, abs=1e-9)
     assert np.isnan(face_offsets(directions, upright, float("nan"))).all()
+
+
+def test_a_target_lying_on_the_table_is_approached_from_above_and_a_standing_one_as_before():
+    down = -TOWARD_CAMERA  # away from the camera, into the table
+    level = np.array([1.0, 0.0, 0.0])
+    directions = np.array([down, (down + level) / np.sqrt(2), 0.8 * down + 0.6 * level, level, -down, [np.nan] * 3])
+    lying = np.array([0.0, np.cos(0.2), np.sin(0.2)])  # 0.2 rad off level as the agent sees it
+    np.testing.assert_array_equal(from_above(directions, lying, 45.0), [True, False, True, False, False, False])
+    np.testing.assert_array_equal(from_above(directions, lying, 50.0), [True, True, True, False, False, False])
+    assert from_above(directions, down, 45.0) is None  # standing: along the line of sight
+    assert from_above(directions, np.array([0.0, np.sin(0.6), np.cos(0.6)]), 45.0) is None  # 34 degrees off it
+    assert from_above(directions, np.full(3, np.nan), 45.0) is None
+    with pytest.raises(ConfigError, match="from_above_deg"):
+        RunConfig(exp13=Exp13Settings(from_above_deg=90.0)).validate()
 
 
 def test_each_wish_narrows_the_starts_unless_no_start_left_meets_it():

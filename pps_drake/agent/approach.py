@@ -15,6 +15,11 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
 - across: the start chosen among the configurations whose gripper vector is perpendicular to the target's
   major axis (Exp 10's other finding, C(g, o) ~ 0; Exp 11's criterion for n_f), so that the fingers close
   across the block's middle instead of on its end;
+- above: for a target lying on the table (its major axis more than 45 degrees from the line of sight, which
+  is within about 30 degrees of the vertical), the start chosen first among the configurations whose gripper
+  vector points within 45 degrees of straight down into the table (`from_above`): a block lying is lower
+  than the fingers are long, so fingers coming down onto it straddle it, where from the side the lower
+  finger meets the table or the block first;
 - face: the start chosen among those whose gripper vector, made level (its part along the target's major
   axis taken away), points at a face of the target in the image, within a tolerance (`face_offsets`, with
   the top face's edges from `perception.top_face_angle`), so that the pads close on two faces of a square
@@ -32,7 +37,7 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
 - sweep: the approach runs along the gripper's axis as the roll shows it, the normal of the plane that the
   finger line sweeps as the wrist rolls (`roll_axis`), instead of the start's stored gripper vector, which
   can lie far off where the hand is foreshortened; a start whose axis so seen fails a wish that its stored
-  vector met (across, face) gives way to the next best, and the grown nodes keep the axis seen;
+  vector met (above, across, face) gives way to the next best, and the grown nodes keep the axis seen;
 - silhouette: the target as its whole silhouette in depth (`perception.silhouette`), with the faces in
   shade that the colour mask leaves out: its centre (the aim is the block's middle, not its lit face's),
   its mask and depth range (the path keeps off the whole block) and its major axis (for the roll; the lit
@@ -59,7 +64,7 @@ from pps_drake.agent.jacobian import scaled_centers
 from pps_drake.agent.perception import ranges_meet, swept_area
 from pps_drake.agent.policies import Plan
 
-INGREDIENTS = ("servo", "axis", "across", "face", "avoid", "grow", "retry", "roll", "sweep", "silhouette",
+INGREDIENTS = ("servo", "axis", "across", "above", "face", "avoid", "grow", "retry", "roll", "sweep", "silhouette",
                "carry")
 ROLL = grasp.W2  # q^7 rolls the hand about the forearm, barely moving it in the image (section 5.4.1)
 # The camera looks down on the table from above it: off the table, toward the camera, along the line of
@@ -76,6 +81,7 @@ class Ingredients:
     servo: bool = True
     axis: bool = True
     across: bool = True
+    above: bool = True
     face: bool = True
     avoid: bool = True
     grow: bool = True
@@ -98,6 +104,19 @@ def gripper_directions(graph: PPSGraph, scale: float) -> np.ndarray:
     norm = np.linalg.norm(g, axis=1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(norm > 1e-9, g / norm, np.nan)
+
+
+def from_above(directions: np.ndarray, axis: np.ndarray, angle_deg: float) -> np.ndarray | None:
+    """Which gripper directions (scaled (u, v, d) unit vectors) point within `angle_deg` of straight down into
+    the table (away from the camera, `TOWARD_CAMERA` reversed), if the target's major axis `axis` lies more than
+    `angle_deg` from the line of sight (the target is lying on the table); None (no wish) if it stands or its
+    axis is unknown."""
+    axis = np.asarray(axis, float)
+    threshold = np.cos(np.radians(angle_deg))
+    if not np.isfinite(axis).all() or abs(axis @ TOWARD_CAMERA) >= threshold:
+        return None
+    with np.errstate(invalid="ignore"):  # NaN (unseen) compares False
+        return np.asarray(directions, float) @ -TOWARD_CAMERA > threshold
 
 
 def face_offsets(directions: np.ndarray, axis: np.ndarray, face_angle: float) -> np.ndarray:
@@ -547,15 +566,18 @@ class Exp13Planner:
             return self.stay_home("no node to start from")
         axis = target.major_axis_3d(self.scale)
         cosines = np.abs(directions @ axis) if np.isfinite(axis).all() else np.full(len(directions), np.nan)
-        # The wishes, in turn: across the target's axis; facing one of its faces; not tried before here.
+        # The wishes, in turn: from above, if it lies; across the target's axis; facing one of its faces; not
+        # tried before here.
         faces = face_offsets(directions, axis, target.face_angle)
         untried = np.ones(len(usable), bool)
         untried[[k for k in self.tried if k < len(untried)]] = False
         with np.errstate(invalid="ignore"):  # NaN (unseen) compares False: never preferred
             across = cosines < s.across_cosine if use.across else None
             facing = faces < s.face_tolerance_deg if use.face else None
-        usable = preferred(usable, across, facing, untried)
-        wishes = [(across, lambda k, g: abs(g @ axis) < s.across_cosine),
+        above = from_above(directions, axis, s.from_above_deg) if use.above else None
+        usable = preferred(usable, above, across, facing, untried)
+        wishes = [(above, lambda k, g: from_above(g[None], axis, s.from_above_deg)[0]),
+                  (across, lambda k, g: abs(g @ axis) < s.across_cosine),
                   (facing, lambda k, g: face_offsets(g[None], axis, target.face_angle)[0] < s.face_tolerance_deg)]
         # A short gripper vector (the hand seen end-on) gives an unreliable axis: such a start pays for it.
         lengths = np.concatenate([self.lengths, np.reshape(self.grown.length, -1)])
@@ -630,6 +652,7 @@ class Exp13Planner:
                 "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]), "start_index": start,
                 "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()), "avoided_grown": int(avoid_grown.sum()),
                 "approach_cosine": none_if_nan(abs(direction @ axis)), "face_angle": none_if_nan(target.face_angle),
+                "target_lying": above is not None, "from_above": none_if_nan(direction @ -TOWARD_CAMERA),
                 "face_offset": none_if_nan(face_offsets(direction[None], axis, target.face_angle)[0]),
                 "axis_checks": checked, "starts_out_of_reach": sum(max(a.residuals) > s.reach_tolerance_px for a in approaches),
                 "seen_axis_turn_deg": none_if_nan(angle_deg(chosen.seen, directions[start])),

@@ -88,6 +88,7 @@ exp13:
   gripper_vector_px: 10.0
   short_gripper_cost: 5.0
   across_cosine: 0.25
+  from_above_deg: 45.0
   face_tolerance_deg: 10.0
   roll_candidates: 36
   roll_tolerance: 0.05
