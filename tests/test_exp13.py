@@ -251,7 +251,8 @@ def test_a_start_faces_the_target_when_its_level_gripper_vector_runs_along_a_fac
 def test_a_target_lying_on_the_table_is_approached_from_above_and_a_standing_one_as_before():
     down = -TOWARD_CAMERA  # away from the camera, into the table
     level = np.array([1.0, 0.0, 0.0])
-    directions = np.array([down, (down + level) / np.sqrt(2), 0.8 * down + 0.6 * level, level, -down, [np.nan] * 3])
+    tilted = np.cos(np.radians(48.0)) * down + np.sin(np.radians(48.0)) * level  # 48 degrees off straight down
+    directions = np.array([down, tilted, 0.8 * down + 0.6 * level, level, -down, [np.nan] * 3])
     lying = np.array([0.0, np.cos(0.2), np.sin(0.2)])  # 0.2 rad off level as the agent sees it
     np.testing.assert_array_equal(from_above(directions, lying, 45.0), [True, False, True, False, False, False])
     np.testing.assert_array_equal(from_above(directions, lying, 50.0), [True, True, True, False, False, False])
