@@ -574,7 +574,8 @@ class Exp13Planner:
         with np.errstate(invalid="ignore"):  # NaN (unseen) compares False: never preferred
             across = cosines < s.across_cosine if use.across else None
             facing = faces < s.face_tolerance_deg if use.face else None
-        above = from_above(directions, axis, s.from_above_deg) if use.above else None
+        down = from_above(directions, axis, s.from_above_deg)  # None: the target stands
+        above = down if use.above else None
         usable = preferred(usable, above, across, facing, untried)
         wishes = [(above, lambda k, g: from_above(g[None], axis, s.from_above_deg)[0]),
                   (across, lambda k, g: abs(g @ axis) < s.across_cosine),
@@ -652,7 +653,7 @@ class Exp13Planner:
                 "start": "grown node" if prefix else "graph node", "start_node": int(path[-1]), "start_index": start,
                 "avoided_nodes": int(avoid.sum()), "avoided_edges": int(avoid_edges.sum()), "avoided_grown": int(avoid_grown.sum()),
                 "approach_cosine": none_if_nan(abs(direction @ axis)), "face_angle": none_if_nan(target.face_angle),
-                "target_lying": above is not None, "from_above": none_if_nan(direction @ -TOWARD_CAMERA),
+                "target_lying": down is not None, "from_above": none_if_nan(direction @ -TOWARD_CAMERA),
                 "face_offset": none_if_nan(face_offsets(direction[None], axis, target.face_angle)[0]),
                 "axis_checks": checked, "starts_out_of_reach": sum(max(a.residuals) > s.reach_tolerance_px for a in approaches),
                 "seen_axis_turn_deg": none_if_nan(angle_deg(chosen.seen, directions[start])),
