@@ -574,7 +574,7 @@ class Exp13Planner:
         with np.errstate(invalid="ignore"):  # NaN (unseen) compares False: never preferred
             across = cosines < s.across_cosine if use.across else None
             facing = faces < s.face_tolerance_deg if use.face else None
-        down = from_above(directions, axis, s.from_above_deg)  # None: the target stands
+        down = from_above(directions, axis, s.from_above_deg)  # None: it stands, or its axis is unknown
         above = down if use.above else None
         usable = preferred(usable, above, across, facing, untried)
         wishes = [(above, lambda k, g: from_above(g[None], axis, s.from_above_deg)[0]),
