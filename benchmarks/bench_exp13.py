@@ -9,7 +9,11 @@ placement are replayed, so that a placement's time is that of all its attempts. 
 also run as the paper's agent judges a change (turning home at its own hand in front of the block, then
 running again past it: `Plan.past_own_hand` off), for the speed-up of judging it past the hand. After
 one trial of each that builds the worlds, it prints the median wall times, their ratios to Exp 12's, the
-median planning time of a first attempt, and how many outcomes match the run's.
+median planning time of a first attempt, and how many outcomes match the run's. Where the time goes
+(`parts`): for Exp 12's trials and Exp 13's first attempts, the median wall seconds of each part of a trial
+(`TrialWorld.move_times`: the first percept at home, the way in, the way home with what the hand carries,
+the hold at home; Exp 13's planning), its simulated seconds, and the first attempts' medians by their
+outcome (a grasp carries the block home and holds it there; the others do not).
 
     python benchmarks/bench_exp13.py RUN_DIR --base COMMIT [--base-run BASE_DIR]
 
@@ -63,6 +67,20 @@ class PaperChangeExp13Choice(TimedExp13Choice):
     past_own_hand = False
 
 
+PARTS = ("home", "way in", "way home", "hold")
+
+
+def parts_of(move_times: list) -> dict:
+    """A trial's wall and simulated seconds per part (`TrialWorld.move_times`)."""
+    return {**{part: sum(m.wall_s for m in move_times if m.part == part) for part in PARTS},
+            **{f"{part} simulated": sum(m.simulated_s for m in move_times if m.part == part) for part in PARTS}}
+
+
+def median_parts(rows: list[dict]) -> dict:
+    """The median of each part over trials (medians do not add up to the median trial)."""
+    return {k: round(float(np.median([r[k] for r in rows])), 3) for k in rows[0]} if rows else {}
+
+
 def timed(runner: TrialRunner, job: TrialJob) -> tuple[dict, float]:
     start = time.perf_counter()
     record = runner(job)
@@ -107,14 +125,19 @@ def main() -> None:
     TimedExp13Choice.planning.clear()
     sights = getattr(runner.jacobians().prober, "_sights", {})  # code without the prober's cache: none
     exp12_times, exp13_times, paper_change_times, per_placement, same12, same13 = [], [], [], [], 0, 0
+    world = runner.world((color,), True)
+    parts12, parts13 = [], []
     for p in placements:
         i = p["placement_index"]
         record, wall = timed(runner, exp12_job(i))
         exp12_times.append(wall)
+        parts12.append(parts_of(getattr(world, "move_times", [])))  # code before move_times: none
         same12 += verdict(record) == grasp["exp12"]["records"][i]["grasp"]["agent"]
         seen_before = dict(sights)
         record, wall = timed(runner, exp13_job(i, no_grown))
         exp13_times.append(wall)
+        parts13.append({"planning": TimedExp13Choice.planning[-1], **parts_of(getattr(world, "move_times", [])),
+                        "grasped": verdict(record) == "grasp", "wall": wall})
         # the run's first attempt was planned with the nodes grown before it: the same only in the first wave
         same13 += verdict(record) == p["attempts"][0]["grasp"]["agent"]
         previous, total = record, wall
@@ -143,7 +166,22 @@ def main() -> None:
                       "exp13_planning_median_s": round(float(np.median(TimedExp13Choice.planning)), 3),
                       "exp13_placement_median_s": round(float(np.median(per_placement)), 3),
                       "ratio_placement": round(float(np.median(per_placement)) / median12, 2),
-                      "exp12_outcomes_as_in_the_run": same12, "exp13_first_outcomes_as_in_the_run": same13}, indent=2))
+                      "exp12_outcomes_as_in_the_run": same12, "exp13_first_outcomes_as_in_the_run": same13,
+                      "parts": where_the_time_goes(parts12, parts13)}, indent=2))
+
+
+def where_the_time_goes(parts12: list[dict], parts13: list[dict]) -> dict:
+    """Median seconds of each part of Exp 12's trials and of Exp 13's first attempts, the latter also by
+    their outcome."""
+    def rows(grasped: bool | None) -> list[dict]:
+        return [{k: v for k, v in r.items() if k != "grasped"} for r in parts13
+                if grasped is None or r["grasped"] == grasped]
+    split = {}
+    for name, grasped in (("grasped", True), ("not_grasped", False)):
+        chosen = rows(grasped)
+        split[name] = {"first_attempts": len(chosen), **median_parts(chosen)}
+    return {"exp12_trial": median_parts(parts12), "exp13_first_attempt": median_parts(rows(None)),
+            "exp13_first_attempt_by_outcome": split}
 
 
 def against_base(args) -> None:

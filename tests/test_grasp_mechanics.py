@@ -74,6 +74,13 @@ def test_a_closed_hand_holds_still_at_home_before_its_last_look(small_graph, run
     plan = dataclasses.replace(top_down_approach(runner, graph, config), stop_at_reflex=20.0, watch_until=2)
     at_once = runner.trial(poses, lambda objects: plan).to_dict()
     held = runner.trial(poses, lambda objects: dataclasses.replace(plan, hold_at_home_s=0.5)).to_dict()
+    # each move's part, in the trial's order, and the simulated time all of them took
+    parts = [m.part for m in runner.move_times]
+    assert parts == sorted(parts, key=["home", "way in", "way home", "hold"].index) and parts[0] == "home"
+    assert parts.count("way in") == held["stop_index"] and parts.count("way home") >= len(held["return_nodes"])
+    assert [m.simulated_s for m in runner.move_times if m.part == "hold"][0] == 0.5 and parts.count("hold") == 2
+    assert len(held["apertures"]) == len(parts) - 1  # every move's percept but the hold's wait
+    assert sum(m.simulated_s for m in runner.move_times) == pytest.approx(held["sim_time"])
     assert "hold_at_home_s" not in at_once and held["hold_at_home_s"] == 0.5
     assert replay_plan(held).hold_at_home_s == 0.5
     assert len(held["apertures"]) == len(at_once["apertures"]) + 1  # home looked at again, after the hold

@@ -6,6 +6,7 @@ agent's own percepts, in a `TrialRecord`, for scoring. The agent's choices come 
 `pps_drake.agent.policies`, and it sees only its own percepts.
 """
 import dataclasses
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -49,6 +50,17 @@ def agent_depth_scale(config: RunConfig, graph: PPSGraph) -> float:
     return reach.depth_scale(graph, camera_intrinsics(config.world.camera)[0], config.reach.depth_scale_px_per_m)
 
 
+@dataclasses.dataclass(frozen=True)
+class MoveTime:
+    """One move of a trial, for benchmarks: its part of the trial ("home": the first percept; "way in"; "way
+    home", the carry included; "hold": the hold at home and the look after it), the simulated seconds it
+    took (none for a kinematic move) and the wall seconds."""
+    part: str
+    simulated_s: float
+    wall_s: float
+    kinematic: bool
+
+
 class TrialWorld:
     """The dynamic world with the given blocks, in which the agent runs graph trajectories."""
 
@@ -70,6 +82,7 @@ class TrialWorld:
         kinematic = self.config.control.free_motion == "kinematic"
         self.free_motion = FreeMotion(self.world, self.config.control) if kinematic else None
         self.kinematic_moves = 0  # moves made kinematically so far (for benchmarks)
+        self.move_times: list[MoveTime] = []  # the last trial's moves (for benchmarks)
 
     def place_blocks(self, rng: np.random.Generator, colors: list[str] | None = None) -> dict:
         return sample_unoccluded_placements(self.world, self.truth, rng, colors)
@@ -84,9 +97,17 @@ class TrialWorld:
         return self.world.block_poses(self.context)
 
     def _go(self, q: np.ndarray, aperture: float = 100.0, may_be_kinematic: bool = True,
-            closed_drop: float | None = None):
+            closed_drop: float | None = None, part: str = "way in"):
         """Move to one configuration and return the percept taken there (a free move kinematically). With
-        `closed_drop`, a hand that closes unbidden on the way ends the move once it is still there."""
+        `closed_drop`, a hand that closes unbidden on the way ends the move once it is still there. The
+        move's times are kept in `move_times` as `part` of the trial."""
+        wall, simulated, kinematic = time.perf_counter(), self.context.get_time(), self.kinematic_moves
+        percept = self._move(q, aperture, may_be_kinematic, closed_drop)
+        self.move_times.append(MoveTime(part, self.context.get_time() - simulated, time.perf_counter() - wall,
+                                        self.kinematic_moves > kinematic))
+        return percept
+
+    def _move(self, q: np.ndarray, aperture: float, may_be_kinematic: bool, closed_drop: float | None):
         self.frames.clear()
         if may_be_kinematic and self.free_motion is not None and self.free_motion.is_free(self.context, q):
             self.free_motion.move(self.context, q)
@@ -107,7 +128,8 @@ class TrialWorld:
         self.world.reset(self.context, home_q, aperture, poses)
         self.context.SetTime(0.0)
         self.simulator.Initialize()
-        start = self._go(home_q, aperture, may_be_kinematic=False)
+        self.move_times.clear()
+        start = self._go(home_q, aperture, may_be_kinematic=False, part="home")
         return start, perceive_objects(start.rgb, start.depth, graph.self_model, self.perception, graph.home_depth)
 
     def trial(self, poses: dict, choose: Callable, aperture: float = 100.0) -> TrialRecord:
@@ -136,7 +158,7 @@ class TrialWorld:
         while True:
             stop, triggered, closed = last, None, False
             for k, q in enumerate(waypoints, start=1):
-                percept = self._go(q, aperture, closed_drop=plan.stop_at_reflex)
+                percept = self._go(q, aperture, closed_drop=plan.stop_at_reflex, part="way in")
                 apertures.append(float(percept.q[7]))
                 if plan.stop_at_reflex is not None and percept.q[7] < aperture - plan.stop_at_reflex:
                     stop, closed = k, True  # the hand closed unbidden: the grasp is made, go home with it
@@ -156,13 +178,15 @@ class TrialWorld:
                 back.append((home_q, graph.home))
             way_home = []
             for q, n in back:
-                final_percept = self._go(q, aperture)
+                final_percept = self._go(q, aperture, part="way home")
                 apertures.append(float(final_percept.q[7]))
                 if n >= 0 and hues:
                     way_home.append((n, final_percept, self._held_truth(plan.target_color)))
             if closed and plan.hold_at_home_s:  # still at home a while, then look there again
+                wall = time.perf_counter()
                 self.simulator.AdvanceTo(self.context.get_time() + plan.hold_at_home_s)
-                final_percept = self._go(home_q, aperture, may_be_kinematic=False)
+                self.move_times.append(MoveTime("hold", plan.hold_at_home_s, time.perf_counter() - wall, False))
+                final_percept = self._go(home_q, aperture, may_be_kinematic=False, part="hold")
                 apertures.append(float(final_percept.q[7]))
                 if way_home and way_home[-1][0] == graph.home:
                     way_home[-1] = (graph.home, final_percept, self._held_truth(plan.target_color))
