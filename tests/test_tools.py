@@ -148,3 +148,13 @@ def test_the_grasp_oracle_lays_a_block_on_its_side_and_descends_onto_it_with_the
     steps = np.diff(palms, axis=0)
     # in along the axis, within IK's tolerances (2 mm a point over 2.5 cm steps, 0.1 rad on the axis)
     assert np.all(steps @ axis / np.linalg.norm(steps, axis=1) > np.cos(np.radians(20.0)))
+
+
+def test_the_reach_bound_finds_the_palm_at_a_near_blocks_centre_and_none_beyond_the_arm(small_graph):
+    spec = importlib.util.spec_from_file_location("grasp_oracle", TOOLS / "grasp_oracle.py")
+    oracle = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(oracle)
+    graph, _, config = small_graph
+    truth, home = TrialWorld(config, graph, ["red"], reflex=True).truth, graph.q[graph.home]
+    assert oracle.palm_reaches(truth, block_pose_on_table(config.world.scene, 0.72, 0.12, 0.3), home)
+    assert not oracle.palm_reaches(truth, block_pose_on_table(config.world.scene, 1.6, 0.0), home)  # 1.6 m out

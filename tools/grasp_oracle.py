@@ -1,6 +1,7 @@
 """What a grasp that knows the truth achieves on a run's placements: a bound for Exp 13, not the agent.
 
     python tools/grasp_oracle.py RUN_DIR [--placements 0-39] [--lying [--lying-height 0.025] [--lying-tilt DEG --tilt-about length|across]]
+    python tools/grasp_oracle.py RUN_DIR --reach-only [--placements 0-39]
 
 For each single-block placement of a `reproduce` folder (the rng keys of Exps 3-12), Drake's inverse
 kinematics plans an approach from the block's true pose, and the trial runs in the dynamic world with the
@@ -18,6 +19,10 @@ block's long axis or about the level line across it (`--tilt-about`), and the pa
 axis to the same point, as the agent's approaches from above come in 9° to 37° off the vertical.
 It also prints how far (joint space, rad) the nearest graph node lies from the grasp configuration and
 from the one 10 cm before it: the agent could only get there by nodes it does not have.
+With `--reach-only`, no trial runs: for each placement, whether any collision-free configuration puts the
+palm (the point between the pads) at the block's centre, in any orientation (Drake's IK, 30 restarts):
+where none does, no approach can grasp the block as it stands, so the placements with one bound the
+grasps of any method from above.
 """
 import argparse
 import collections
@@ -46,6 +51,7 @@ TILTED_CLEARANCE = 0.005  # m: the tilted fingertips pass nearer the table than 
 LYING_HEIGHT = 0.025  # palm above the table top at the grasp, m: about level with the lying block's centre
 LYING_CLEARANCE = 0.003  # m: the fingertips pass within a centimetre of the table
 LYING_REST_S = 0.5
+REACH_CLEARANCE = 0.003  # m: with --reach-only, every robot geometry this far from the table and the body
 
 
 def _chain(truth: GroundTruth, points: list, q_seed: np.ndarray, first_attempts: int = 30,
@@ -81,6 +87,12 @@ def approach_chain(truth: GroundTruth, block, q_seed: np.ndarray) -> tuple[str, 
         if chain is not None:
             return f"tilted {np.degrees(tilt):.0f}°", chain[::-1]
     return None
+
+
+def palm_reaches(truth: GroundTruth, block, q_seed: np.ndarray) -> bool:
+    """Whether some collision-free configuration puts the palm at the block's centre, in any orientation."""
+    return palm_inverse_kinematics(truth, block.translation(), q_seed, gripper_down=False,
+                                   tolerance=0.005, min_distance=REACH_CLEARANCE) is not None
 
 
 def laid_on_side(world: TrialWorld, poses: dict, color: str) -> dict:
@@ -141,6 +153,8 @@ def main() -> None:
     parser.add_argument("--lying-tilt", type=float, default=0.0, help="with --lying: the gripper's tilt from down (deg)")
     parser.add_argument("--tilt-about", choices=("length", "across"), default="length",
                         help="with --lying-tilt: turned about the block's long axis or the level line across it")
+    parser.add_argument("--reach-only", action="store_true",
+                        help="no trials: whether the palm reaches each block's centre at all (a bound on any method)")
     args = parser.parse_args()
     if not 0.0 < args.lying_height < 0.2:
         parser.error(f"--lying-height must be within (0, 0.2) m, not {args.lying_height}")
@@ -155,6 +169,8 @@ def main() -> None:
     neighbour = int(graph.neighbors(graph.home)[0])
     color = config.reach.target_block
     counts = collections.Counter()
+    if args.reach_only:
+        return print_reach(world, placements, config, color, graph.q[graph.home])
     print("| placement | block x, y (m) | approach | agent | truth | nearest node to grasp, to 10 cm before (rad) |")
     print("| --- | --- | --- | --- | --- | --- |")
     for i in placements:
@@ -183,6 +199,19 @@ def main() -> None:
     print()
     for (kind, truth), n in sorted(counts.items()):
         print(f"{kind}: {truth} {n}")
+
+
+def print_reach(world: TrialWorld, placements, config, color: str, q_home: np.ndarray) -> None:
+    """`--reach-only`: per placement, whether the palm reaches the block's centre; then how many do."""
+    print("| placement | block x, y (m) | palm reaches its centre |")
+    print("| --- | --- | --- |")
+    reached = []
+    for i in placements:
+        block = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, i))))[color]
+        reached.append(palm_reaches(world.truth, block, q_home))
+        x, y = block.translation()[:2]
+        print(f"| {i} | {x:.3f}, {y:.3f} | {'yes' if reached[-1] else 'no'} |")
+    print(f"\nthe palm reaches {sum(reached)} of {len(reached)} blocks' centres")
 
 
 if __name__ == "__main__":
