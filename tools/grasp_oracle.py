@@ -21,8 +21,8 @@ It also prints how far (joint space, rad) the nearest graph node lies from the g
 from the one 10 cm before it: the agent could only get there by nodes it does not have.
 With `--reach-only`, no trial runs: for each placement, whether any collision-free configuration puts the
 palm (the point between the pads) at the block's centre, in any orientation (Drake's IK, 30 restarts):
-where none does, no approach can grasp the block as it stands, so the placements with one bound the
-grasps of any method from above.
+where none does, no approach can grasp the block as it stands, so the share of placements where one does
+is an upper bound on any method's grasps.
 """
 import argparse
 import collections

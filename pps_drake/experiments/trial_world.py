@@ -58,7 +58,6 @@ class MoveTime:
     part: str
     simulated_s: float
     wall_s: float
-    kinematic: bool
 
 
 class TrialWorld:
@@ -101,10 +100,9 @@ class TrialWorld:
         """Move to one configuration and return the percept taken there (a free move kinematically). With
         `closed_drop`, a hand that closes unbidden on the way ends the move once it is still there. The
         move's times are kept in `move_times` as `part` of the trial."""
-        wall, simulated, kinematic = time.perf_counter(), self.context.get_time(), self.kinematic_moves
+        wall, simulated = time.perf_counter(), self.context.get_time()
         percept = self._move(q, aperture, may_be_kinematic, closed_drop)
-        self.move_times.append(MoveTime(part, self.context.get_time() - simulated, time.perf_counter() - wall,
-                                        self.kinematic_moves > kinematic))
+        self.move_times.append(MoveTime(part, self.context.get_time() - simulated, time.perf_counter() - wall))
         return percept
 
     def _move(self, q: np.ndarray, aperture: float, may_be_kinematic: bool, closed_drop: float | None):
@@ -185,7 +183,7 @@ class TrialWorld:
             if closed and plan.hold_at_home_s:  # still at home a while, then look there again
                 wall = time.perf_counter()
                 self.simulator.AdvanceTo(self.context.get_time() + plan.hold_at_home_s)
-                self.move_times.append(MoveTime("hold", plan.hold_at_home_s, time.perf_counter() - wall, False))
+                self.move_times.append(MoveTime("hold", plan.hold_at_home_s, time.perf_counter() - wall))
                 final_percept = self._go(home_q, aperture, may_be_kinematic=False, part="hold")
                 apertures.append(float(final_percept.q[7]))
                 if way_home and way_home[-1][0] == graph.home:
