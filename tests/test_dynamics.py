@@ -75,6 +75,35 @@ def test_reflex_grasps_a_block_between_the_open_fingers_and_carries_it(dynamic_c
     assert not world.contact_monitor.log(world.contact_monitor.GetMyContextFromRoot(context)).touched_by
 
 
+def test_a_prompt_path_ends_at_the_agents_next_update_after_its_last_percept(dynamic_config, truth):
+    """`follow_path(prompt=True)` makes the first move exactly as before and takes the same percept; only
+    the world stops sooner, within one update period of it, where by default it runs on to its next 0.2 s
+    check, so each later move starts sooner."""
+    config = dataclasses.replace(dynamic_config, scene=SceneSettings(blocks=[]))
+    home = np.array(config.home_q)
+    targets = [q for q in random_valid_configurations(truth, 40, seed=7)[::8]
+               if truth.segment_collision_free(home, q)][:3]
+    assert len(targets) == 3
+    period = config.agent.update_period
+
+    def moves(prompt: bool) -> tuple[list, list, float]:
+        percepts, overruns = [], []
+        world = build_world(config, on_percept=percepts.append)
+        simulator, context = start(world)
+        for target in targets:
+            assert follow_path(world, simulator, np.array([command(target)]), prompt=prompt)
+            overruns.append(context.get_time() - percepts[-1].time)
+        return percepts, overruns, context.get_time()
+
+    (late, late_overruns, late_end), (prompt, prompt_overruns, prompt_end) = moves(False), moves(True)
+    assert prompt_end < late_end
+    assert abs(late_end / (10 * period) - round(late_end / (10 * period))) < 1e-6  # at one of its 0.2 s checks
+    assert late[0].time == prompt[0].time and np.allclose(late[0].q, prompt[0].q)  # the same first move
+    assert all(a.time < b.time for a, b in zip(prompt[1:], late[1:]))  # each later move started sooner
+    assert all(-1e-9 <= o <= period + 1e-9 for o in prompt_overruns), prompt_overruns
+    assert sum(late_overruns) > sum(prompt_overruns) + period, late_overruns
+
+
 def test_a_side_swipe_bumps_the_block_and_the_fingers_stay_open_without_the_reflex(dynamic_config):
     config = dataclasses.replace(dynamic_config, reflex=ReflexSettings(enabled=False))
     world, truth = build_world(config), GroundTruth(config)

@@ -582,6 +582,7 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
             assert a["grasp"]["agent"] in ("grasp", "weak_grasp", "palmar_bump", "bump", "miss")
             assert a["commanded_aperture"] == 100.0 and a["stop_at_reflex"] == config.grasp.reflex_drop_percent
             assert a["past_own_hand"]  # a change judged where its own hand leaves the block visible
+            assert a["prompt_moves"]  # each move started as the last one's percept was taken
             assert len(a["return_target_seen"]) == len(a["return_nodes"])
             if a.get("carry_path"):  # a way home with the block in hand, kept for its replay
                 assert a["carry_path"][-1] == small_graph[0].home and len(a["carry"]) == len(config.exp13.lift_points_m)
@@ -639,7 +640,7 @@ def test_an_exp13_placement_replays_attempt_by_attempt(exp13_run, small_graph, t
     (out / "exp13" / "exp13.json").write_text(json.dumps(results))
     for attempt in results["exp13"]["placements"][0]["attempts"]:  # the roll is replayed with the rest
         assert replay_plan(attempt).w2 == attempt["w2"] and replay_plan(attempt).past_own_hand
-        assert replay_plan(attempt).carry_path == attempt.get("carry_path", [])
+        assert replay_plan(attempt).carry_path == attempt.get("carry_path", []) and replay_plan(attempt).prompt_moves
     seen = replay(out, "exp13/0", tmp_path / "exp13.html")
     assert seen["outcome"] == seen["saved_outcome"]
     assert (tmp_path / "exp13.html").stat().st_size > 1000

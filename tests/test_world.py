@@ -144,3 +144,16 @@ def test_block_placements_are_in_view_apart_and_unoccluded(seed):
     assert all(f > 0.9 for f in visible_fractions(world, context, truth).values())
     for c, X in world.block_poses(context).items():
         assert np.allclose(X.GetAsMatrix4(), poses[c].GetAsMatrix4())
+
+
+@pytest.mark.parametrize("path, observe, words", [
+    (np.zeros((2, 7)), None, "(k, 8)"),
+    (np.full((1, 8), np.nan), None, "finite"),
+    (np.zeros((2, 8)), [True], "one flag per waypoint"),
+])
+def test_the_agent_refuses_a_path_it_cannot_follow_in_one_line(path, observe, words):
+    world = build_world(WorldConfig(mode="kinematic"))
+    context = world.agent.GetMyMutableContextFromRoot(world.create_context())
+    with pytest.raises(ValueError) as error:
+        world.agent.set_path(context, path, observe)
+    assert words in str(error.value) and "\n" not in str(error.value)

@@ -41,8 +41,8 @@ def main() -> None:
     lines: list[str] = []
     go = world._go
 
-    def watched_go(q, aperture=100.0, may_be_kinematic=True, closed_drop=None, **part):
-        percept = go(q, aperture, may_be_kinematic, closed_drop, **part)
+    def watched_go(q, aperture=100.0, may_be_kinematic=True, closed_drop=None, **move):
+        percept = go(q, aperture, may_be_kinematic, closed_drop, **move)
         plant_context = plant.GetMyContextFromRoot(world.context)
         block = world.world.block_poses(world.context)[color]
         palm = palm_frame.CalcPoseInWorld(plant_context).translation() - block.translation()

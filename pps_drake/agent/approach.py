@@ -667,4 +667,5 @@ class Exp13Planner:
         return Plan(path=[int(n) for n in path], n_f=int(path[-1]), extra=prefix + extra, q_f_star=extra[-1],
                          w2=w2, info=info, target_color=self.target_color, watch_until=watched,
                          stop_at_reflex=self.drop_percent, past_own_hand=True,
-                         carry=carry if carry_path else [], carry_path=carry_path, hold_at_home_s=HOLD_AT_HOME_S)
+                         carry=carry if carry_path else [], carry_path=carry_path, hold_at_home_s=HOLD_AT_HOME_S,
+                         prompt_moves=True)

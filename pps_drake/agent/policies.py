@@ -30,7 +30,9 @@ class Plan:
     to home), a hand that closed unbidden after waypoint `watch_until` goes home through the `carry`
     configurations and then those nodes, not the way it came (Exp. 13's lift and carry). With `hold_at_home_s`,
     a hand that closed unbidden holds still that long at home before the last look there (Exp. 13: a block
-    slipping from the hand as it arrives has fallen by then, and the fingers have shut on nothing)."""
+    slipping from the hand as it arrives has fallen by then, and the fingers have shut on nothing). With
+    `prompt_moves`, each move starts as soon as the agent has taken its percept at the last one, not when
+    the world next looks whether it is done (Exp. 13: the arm waits for nothing, as on the robot)."""
     path: list[int]
     n_f: int
     extra: list = field(default_factory=list)
@@ -45,6 +47,7 @@ class Plan:
     carry: list = field(default_factory=list)
     carry_path: list[int] = field(default_factory=list)
     hold_at_home_s: float | None = None
+    prompt_moves: bool = False
 
     def waypoints(self, graph: PPSGraph) -> tuple[list[np.ndarray], list[int]]:
         """The configurations to visit after home, and the graph node of each (-1 for extra ones)."""
@@ -91,7 +94,8 @@ def replay_plan(record: dict) -> Plan:
                 w2=record.get("w2"), info=dict(record.get("info", {})), watch_until=record.get("watch_until"),
                 stop_at_reflex=record.get("stop_at_reflex"), past_own_hand=bool(record.get("past_own_hand", False)),
                 carry=[np.asarray(q, float) for q in record.get("carry", [])],
-                carry_path=[int(n) for n in record.get("carry_path", [])], hold_at_home_s=record.get("hold_at_home_s"))
+                carry_path=[int(n) for n in record.get("carry_path", [])], hold_at_home_s=record.get("hold_at_home_s"),
+                prompt_moves=bool(record.get("prompt_moves", False)))
 
 
 class JacobianSource:

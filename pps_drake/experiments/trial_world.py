@@ -54,7 +54,7 @@ def agent_depth_scale(config: RunConfig, graph: PPSGraph) -> float:
 class MoveTime:
     """One move of a trial, for benchmarks: its part of the trial ("home": the first percept; "way in"; "way
     home", the carry included; "hold": the hold at home and the look after it), the simulated seconds it
-    took (none for a kinematic move) and the wall seconds."""
+    took (0 for a kinematic move) and the wall seconds."""
     part: str
     simulated_s: float
     wall_s: float
@@ -96,16 +96,18 @@ class TrialWorld:
         return self.world.block_poses(self.context)
 
     def _go(self, q: np.ndarray, aperture: float = 100.0, may_be_kinematic: bool = True,
-            closed_drop: float | None = None, part: str = "way in"):
+            closed_drop: float | None = None, part: str = "way in", prompt: bool = False):
         """Move to one configuration and return the percept taken there (a free move kinematically). With
-        `closed_drop`, a hand that closes unbidden on the way ends the move once it is still there. The
-        move's times are kept in `move_times` as `part` of the trial."""
+        `closed_drop`, a hand that closes unbidden on the way ends the move once it is still there; with
+        `prompt`, the move ends at the agent's next update after that percept (`follow_path`). The move's
+        times are kept in `move_times` as `part` of the trial."""
         wall, simulated = time.perf_counter(), self.context.get_time()
-        percept = self._move(q, aperture, may_be_kinematic, closed_drop)
+        percept = self._move(q, aperture, may_be_kinematic, closed_drop, prompt)
         self.move_times.append(MoveTime(part, self.context.get_time() - simulated, time.perf_counter() - wall))
         return percept
 
-    def _move(self, q: np.ndarray, aperture: float, may_be_kinematic: bool, closed_drop: float | None):
+    def _move(self, q: np.ndarray, aperture: float, may_be_kinematic: bool, closed_drop: float | None,
+              prompt: bool):
         self.frames.clear()
         if may_be_kinematic and self.free_motion is not None and self.free_motion.is_free(self.context, q):
             self.free_motion.move(self.context, q)
@@ -115,7 +117,7 @@ class TrialWorld:
             self.kinematic_moves += 1
             self.frames.append(agent.sense(agent_context))  # the percept, as a simulated move delivers it
         elif not follow_path(self.world, self.simulator, np.concatenate([q, [aperture]])[None],
-                             closed_drop=closed_drop):
+                             closed_drop=closed_drop, prompt=prompt):
             raise PpsError("the agent did not reach a waypoint in time")
         return self.frames[-1]
 
@@ -139,7 +141,9 @@ class TrialWorld:
         or arriving at the end sends it back home along the path. If home does not confirm the change (an
         occlusion), the trajectory runs again, past that waypoint. A hand that closed unbidden after
         `plan.watch_until` goes home by `plan.carry_waypoints` if the plan has them, and holds still there
-        `plan.hold_at_home_s` before its last look, Drake's truth taken then too (Exp 13). Every
+        `plan.hold_at_home_s` before its last look, Drake's truth taken then too (Exp 13); with
+        `plan.prompt_moves`, each move after the first percept ends at the agent's next update after its
+        percept. Every
         percept's aperture is kept (the Palmar reflex is sensed through it), and on the last way home the
         target's mask and depth range at each graph node (the grasp check of section 5.1.1).
         """
@@ -150,13 +154,14 @@ class TrialWorld:
         initial = [o.mask for o in objects]
         plan = plan_of(graph, choose(objects))
         waypoints, nodes = plan.waypoints(graph)
+        prompt = plan.prompt_moves
         last = len(waypoints)
         skip, occlusions = 0, 0
         apertures = [float(start.q[7])]
         while True:
             stop, triggered, closed = last, None, False
             for k, q in enumerate(waypoints, start=1):
-                percept = self._go(q, aperture, closed_drop=plan.stop_at_reflex, part="way in")
+                percept = self._go(q, aperture, closed_drop=plan.stop_at_reflex, part="way in", prompt=prompt)
                 apertures.append(float(percept.q[7]))
                 if plan.stop_at_reflex is not None and percept.q[7] < aperture - plan.stop_at_reflex:
                     stop, closed = k, True  # the hand closed unbidden: the grasp is made, go home with it
@@ -176,7 +181,7 @@ class TrialWorld:
                 back.append((home_q, graph.home))
             way_home = []
             for q, n in back:
-                final_percept = self._go(q, aperture, part="way home")
+                final_percept = self._go(q, aperture, part="way home", prompt=prompt)
                 apertures.append(float(final_percept.q[7]))
                 if n >= 0 and hues:
                     way_home.append((n, final_percept, self._held_truth(plan.target_color)))
@@ -184,7 +189,7 @@ class TrialWorld:
                 wall = time.perf_counter()
                 self.simulator.AdvanceTo(self.context.get_time() + plan.hold_at_home_s)
                 self.move_times.append(MoveTime("hold", plan.hold_at_home_s, time.perf_counter() - wall))
-                final_percept = self._go(home_q, aperture, may_be_kinematic=False, part="hold")
+                final_percept = self._go(home_q, aperture, may_be_kinematic=False, part="hold", prompt=prompt)
                 apertures.append(float(final_percept.q[7]))
                 if way_home and way_home[-1][0] == graph.home:
                     way_home[-1] = (graph.home, final_percept, self._held_truth(plan.target_color))
@@ -246,7 +251,7 @@ class TrialWorld:
             past_own_hand=plan.past_own_hand, info=plan.info,
             carry=[np.asarray(q).tolist() for q in plan.carry] if plan.carry_path else None,
             carry_path=[int(n) for n in plan.carry_path] if plan.carry_path else None,
-            hold_at_home_s=plan.hold_at_home_s,
+            hold_at_home_s=plan.hold_at_home_s, prompt_moves=True if plan.prompt_moves else None,
             n_waypoints=last, executed_path=path[: stop + 1], stop_index=stop,
             change_seen_at=triggered, occlusion_reruns=occlusions,
             object_hues=[o.hue for o in objects], ious=ious,

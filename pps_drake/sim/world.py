@@ -179,11 +179,13 @@ class World:
 
 
 def follow_path(world: World, simulator, waypoints: np.ndarray, observe: np.ndarray | None = None,
-                max_time: float | None = None, closed_drop: float | None = None) -> bool:
+                max_time: float | None = None, closed_drop: float | None = None, prompt: bool = False) -> bool:
     """Have the agent follow `waypoints` (k, 8) in `simulator`'s context; True if it finished in max_time.
 
     The default time limit allows each segment its travel time at the agent's speed plus the settle
-    timeout. `closed_drop`: as `Agent.set_path`'s.
+    timeout. `closed_drop`: as `Agent.set_path`'s. The world looks whether the agent is done
+    every 10 of its update periods, so a path ends up to 0.2 s after the agent's last percept, the arm
+    holding still meanwhile (as Exps 1-12 ran); with `prompt`, at the agent's next update after it.
     """
     context = simulator.get_mutable_context()
     agent_context = world.agent.GetMyMutableContextFromRoot(context)
@@ -195,8 +197,9 @@ def follow_path(world: World, simulator, waypoints: np.ndarray, observe: np.ndar
         speed = world.agent.max_joint_speed
         max_time = (0.0 if math.isinf(speed) else travel / speed) + len(steps) * (settings.settle_timeout + 0.1)
     end = context.get_time() + max_time
+    check = settings.update_period * (1 if prompt else 10)
     while not world.agent.is_done(agent_context) and context.get_time() < end:
-        simulator.AdvanceTo(min(end, context.get_time() + 10 * settings.update_period))
+        simulator.AdvanceTo(min(end, context.get_time() + check))
     return world.agent.is_done(agent_context)
 
 
