@@ -80,7 +80,7 @@ def replay(run_dir: str | Path, trial: str, html: str | Path, show_nodes: bool =
     color = config.reach.target_block
     world = TrialWorld(config, graph, [color], reflex=stage in ("grasp", "exp13"), meshcat=meshcat)
     index = int(record.get("placement_index", trial.partition("/")[2]))
-    poses = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, index))))
+    poses = world.place_blocks_by_key(evaluation_placement_key(config.seed, index))
     first = results.get("attempts", [record])[0]
     if not np.allclose(poses[color].translation(), first["placement"][color], atol=1e-9):
         raise PpsError(f"trial {trial}'s placement does not regenerate from seed {config.seed}")

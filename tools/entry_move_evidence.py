@@ -36,7 +36,7 @@ def main() -> None:
         info = first["info"]
         if "pre_grasp" not in info:
             continue  # it stayed home
-        poses = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, i))))
+        poses = world.place_blocks_by_key(evaluation_placement_key(config.seed, i))
         objects = world.start_at_home(poses)[1]
         target = objects[0].body if objects[0].body is not None else objects[0]
         if info["start"] == "graph node":

@@ -174,7 +174,7 @@ def main() -> None:
     print("| placement | block x, y (m) | approach | agent | truth | nearest node to grasp, to 10 cm before (rad) |")
     print("| --- | --- | --- | --- | --- | --- |")
     for i in placements:
-        poses = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, i))))
+        poses = world.place_blocks_by_key(evaluation_placement_key(config.seed, i))
         if args.lying:
             poses = laid_on_side(world, poses, color)
         xy = poses[color].translation()[:2]
@@ -207,7 +207,7 @@ def print_reach(world: TrialWorld, placements, config, color: str, q_home: np.nd
     print("| --- | --- | --- |")
     reached = []
     for i in placements:
-        block = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, i))))[color]
+        block = world.place_blocks_by_key(evaluation_placement_key(config.seed, i))[color]
         reached.append(palm_reaches(world.truth, block, q_home))
         x, y = block.translation()[:2]
         print(f"| {i} | {x:.3f}, {y:.3f} | {'yes' if reached[-1] else 'no'} |")

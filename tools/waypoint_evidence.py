@@ -63,7 +63,7 @@ def main() -> None:
             parser.error(f"no attempt {i}/{k} in {args.run}")
         attempts = placements[i]["attempts"]
         if k == 0:
-            poses = world.place_blocks(np.random.default_rng(list(evaluation_placement_key(config.seed, i))))
+            poses = world.place_blocks_by_key(evaluation_placement_key(config.seed, i))
         else:
             poses = world.rest(block_poses_of(attempts[k - 1]["block_poses_after"]), REST_S)
         plan = replay_plan(attempts[k])

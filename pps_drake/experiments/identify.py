@@ -116,7 +116,7 @@ def held_in_statistics(config: RunConfig, graph: PPSGraph, trajectories: int = E
     bumps, observations = 0, []
     for u in range(trajectories):
         placement_key, plan = exp2_trajectory(graph, seed, u)
-        poses = world.place_blocks(np.random.default_rng(list(placement_key)))
+        poses = world.place_blocks_by_key(placement_key)
         waypoints, _ = plan.waypoints(graph)
         bumps += len(geometry.touched(poses, np.asarray(waypoints)[:, :7], home_q, config.world.home_aperture))
         for target in home_objects(world, graph, config, poses):
@@ -129,7 +129,7 @@ def held_in_statistics(config: RunConfig, graph: PPSGraph, trajectories: int = E
     single = TrialWorld(config, graph, [s.target_block])
     with_candidates = 0
     for i in range(placements):
-        objects = home_objects(single, graph, config, single.place_blocks(np.random.default_rng(list(evaluation_placement_key(seed, i)))))
+        objects = home_objects(single, graph, config, single.place_blocks_by_key(evaluation_placement_key(seed, i)))
         if objects and len(reach.candidate_final_nodes(graph, objects[0].mask, objects[0].depth_range, EXP5_PROPERTY)):
             with_candidates += 1
     stats["exp5.placements_with_candidates"] = (with_candidates, placements)

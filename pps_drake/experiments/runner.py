@@ -126,7 +126,7 @@ class TrialRunner:
     def __call__(self, job: TrialJob) -> dict:
         world = self.world(job.blocks, job.reflex)
         if job.start_poses is None:
-            poses = world.place_blocks(np.random.default_rng(list(job.placement_key)))
+            poses = world.place_blocks_by_key(job.placement_key)
         else:
             from pps_drake.experiments.trial_world import block_poses_of
             poses = block_poses_of(job.start_poses)

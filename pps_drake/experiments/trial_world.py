@@ -86,6 +86,11 @@ class TrialWorld:
     def place_blocks(self, rng: np.random.Generator, colors: list[str] | None = None) -> dict:
         return sample_unoccluded_placements(self.world, self.truth, rng, colors)
 
+    def place_blocks_by_key(self, key) -> dict:
+        """The blocks placed by the rng that `key` seeds (a placement's key: `sets.evaluation_placement_key`,
+        or a trial job's), so that every trial and tool with the key sees the same placement."""
+        return self.place_blocks(np.random.default_rng(list(key)))
+
     def rest(self, poses: dict, seconds: float) -> dict:
         """The experimenter waits `seconds` (simulated), the arm at home, for the blocks posed as given (as a
         trial left them, perhaps still falling) to come to rest; returns their poses then."""
