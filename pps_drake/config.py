@@ -208,6 +208,9 @@ class Exp13Settings:
     # centre (m; servoed, `lift_iterations` steps at most each), and carried home over nodes at least that high.
     lift_points_m: list[float] = field(default_factory=lambda: [0.05, 0.1])
     lift_iterations: int = 2
+    # The carry home stops at every `carry_stride`-th node of its route (1: at each), and at the last before
+    # home: each stop waits for the arm, loaded, to settle. 2 halves the stops, each chord spanning two edges.
+    carry_stride: int = 2
     attempts: int = 5  # per placement, the first included: a detected miss or bump is tried again
     wave: int = 8  # attempts run in waves: nodes grown in a wave are there for the waves after it
     ablation_placements: int = 10  # the first this many placements (at most all) run with each ingredient off
@@ -363,6 +366,7 @@ class RunConfig:
         _check(len(e.lift_points_m) >= 1 and all(0 < h <= 0.3 for h in e.lift_points_m) and e.lift_iterations >= 1,
                f"exp13.lift_points_m must be one or more heights within (0, 0.3] m and exp13.lift_iterations "
                f"at least 1, not {e.lift_points_m} and {e.lift_iterations}")
+        _check(e.carry_stride >= 1, f"exp13.carry_stride must be at least 1 (a stop at every node), not {e.carry_stride}")
         _check(e.ablation_placements >= 0, f"exp13.ablation_placements must be >= 0, not {e.ablation_placements}")
         a = self.analysis
         _check(a.perception_nodes >= 1 and a.probe_nodes >= 0,

@@ -15,6 +15,7 @@ from pps_drake.agent.approach import (
     Ingredients,
     approach_goals,
     carry_route,
+    carry_stops,
     face_offsets,
     first_kept,
     from_above,
@@ -438,6 +439,17 @@ def test_the_carry_route_keeps_the_hand_nearer_the_camera_than_the_lift(small_gr
         assert (above[route[:-1]] >= height).all()  # what hangs from the hand keeps clear of the target's place
     too_high = carry_route(graph, palm, q_lifted, centre, TOWARD_CAMERA, 10 * np.nanmax(above))
     assert too_high and (above[too_high[:-1]] >= 0.0).all()  # the bar lowered until a path is found
+
+
+@pytest.mark.parametrize("stride, stops", [(1, [9, 8, 7, 6, 5, 0]), (2, [9, 7, 5, 0]), (3, [9, 6, 5, 0]),
+                                           (9, [9, 5, 0])])
+def test_the_carry_stops_at_its_entry_every_stride_th_node_the_last_before_home_and_home(stride, stops):
+    assert carry_stops([9, 8, 7, 6, 5, 0], stride) == stops
+    assert carry_stops([4, 0], stride) == [4, 0] and carry_stops([], stride) == []
+    with pytest.raises(ValueError, match="stride >= 1"):
+        carry_stops([9, 0], 0)
+    with pytest.raises(ConfigError, match="exp13.carry_stride must be at least 1"):
+        RunConfig(exp13=Exp13Settings(carry_stride=0)).validate()
 
 
 def test_a_target_its_own_hand_hides_on_the_way_home_is_no_evidence_of_a_lost_grasp():

@@ -45,7 +45,7 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
 - carry: once the hand closes on the block, it lifts it toward the camera (off the table, which lies beyond
   the block) and carries it home over nodes whose palm is at least that much nearer the camera than the
   block's centre (`carry_route`), instead of back down the way it came, where the block hanging below the
-  fingers meets the table.
+  fingers meets the table; it stops at every `carry_stride`-th node of that route (`carry_stops`).
 """
 from __future__ import annotations
 
@@ -394,6 +394,18 @@ def carry_route(graph: PPSGraph, palm: np.ndarray, q_lifted: np.ndarray, centre:
     return []
 
 
+def carry_stops(route: list[int], stride: int) -> list[int]:
+    """The nodes of a carry route (its entry first, home last) at which the loaded arm stops: the entry,
+    every `stride`-th node after it, the last before home, and home. Each stop costs the settle of an arm
+    holding a block, and the percept there is one more look whether the block is still in the hand;
+    between stops the arm moves straight in joint space, across nodes that the graph joins by edges."""
+    if stride < 1:
+        raise ValueError(f"a carry stops at every stride-th node, stride >= 1, not {stride}")
+    route = [int(n) for n in route]
+    keep = set(range(0, len(route) - 1, stride)) | {len(route) - 2, len(route) - 1}
+    return [n for i, n in enumerate(route) if i in keep]
+
+
 def first_kept(usable: np.ndarray, cost: np.ndarray, look: Callable[[int], tuple], checks: int) -> tuple[int, tuple, int]:
     """The usable starts looked at in order of cost, `checks` at most, until one keeps its wishes (`look(k)`
     returns a tuple whose last item says so); if none does, the first looked at.
@@ -644,9 +656,10 @@ class Exp13Planner:
                                                        s.servo_max_step, lower, upper, reuse=jac, hold=chosen.hold,
                                                        blind=use.servo, palm=palm, moves_to=self.jacobians.moves_to)
                 carry.append(q_lift.copy())
-            carry_path = carry_route(graph, self.palm, carry[-1], centre, TOWARD_CAMERA, height)
+            route = carry_route(graph, self.palm, carry[-1], centre, TOWARD_CAMERA, height)
+            carry_path = carry_stops(route, s.carry_stride)
             lift = {"height_px": float(height), "residual_px": float(residual),
-                    "carry_nodes": len(carry_path)}
+                    "carry_nodes": len(carry_path), "carry_route_nodes": len(route)}
         before_final = len(path) - 1 + len(prefix)
         watched = before_final + 1 if use.axis else before_final
         info = {"policy": "exp13: along the gripper axis" if use.axis else "exp13: to the target's centre",

@@ -97,6 +97,7 @@ exp13:
   reach_checks: 2
   lift_points_m: [0.05, 0.1]
   lift_iterations: 2
+  carry_stride: 2
   attempts: 5
   wave: 8
   ablation_placements: 10
