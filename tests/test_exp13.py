@@ -30,7 +30,7 @@ from pps_drake.agent.approach import (
 from pps_drake.agent.grasp import bridged_gaps, seen_at_home
 from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
 from pps_drake.agent.policies import replay_plan
-from pps_drake.config import Exp13Settings, ReachSettings, RunConfig, dump_config
+from pps_drake.config import Exp13Settings, ReachSettings, RunConfig, WorldConfig, dump_config
 from pps_drake.errors import ConfigError
 from pps_drake.experiments.exp13 import Exp13Experiment, Waves
 from pps_drake.experiments.grasp_experiments import score
@@ -39,6 +39,8 @@ from pps_drake.pipeline import collect_results
 from pps_drake.replay import replay
 from pps_drake.report.stages import write_exp13_outputs
 from pps_drake.report.tables import report_markdown
+from pps_drake.sim.models import robot_joints
+from pps_drake.sim.world import build_world
 
 LOWER, UPPER = np.full(7, -3.0), np.full(7, 3.0)
 MIXING = np.random.default_rng(3).normal(size=(7, 3)) * 20
@@ -598,6 +600,7 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
             assert len(a["return_target_seen"]) == len(a["return_nodes"])
             if a.get("carry_path"):  # a way home with the block in hand, kept for its replay
                 assert a["carry_path"][-1] == small_graph[0].home and len(a["carry"]) == len(config.exp13.lift_points_m)
+                assert a["carry_joint_speeds"] == config.exp13.carry_joint_speeds
         for a in attempts:  # the target seen whole: its silhouette holds its colour mask's largest part
             if a["objects"]:
                 assert a["objects"][0]["body_pixels"] >= 0.5 * a["objects"][0]["mask_pixels"]
@@ -656,3 +659,12 @@ def test_an_exp13_placement_replays_attempt_by_attempt(exp13_run, small_graph, t
     seen = replay(out, "exp13/0", tmp_path / "exp13.html")
     assert seen["outcome"] == seen["saved_outcome"]
     assert (tmp_path / "exp13.html").stat().st_size > 1000
+
+
+def test_the_carrys_joint_speeds_are_within_the_models_velocity_limits_and_checked():
+    world = build_world(WorldConfig(mode="dynamic"))
+    upper = [j.velocity_upper_limits()[0] for j in robot_joints(world.plant, world.models.robot)[:7]]
+    assert Exp13Settings().carry_joint_speeds == pytest.approx(upper)  # the published model's own
+    for bad in ([1.5] * 6, [1.5] * 6 + [0.0], [1.5] * 6 + [float("inf")]):
+        with pytest.raises(ConfigError, match="exp13.carry_joint_speeds must be 7 positive speeds"):
+            RunConfig(exp13=Exp13Settings(carry_joint_speeds=bad)).validate()

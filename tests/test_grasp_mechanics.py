@@ -68,6 +68,23 @@ def test_a_closed_hand_goes_home_by_its_carry_route_not_the_way_it_came(small_gr
     assert all(record["return_held_truth"]) and outcome(runner, record)["truth"] == "grasp"
 
 
+def test_a_closed_hand_carries_its_block_home_each_joint_at_its_own_speed(small_graph, runner):
+    graph, _, config = small_graph
+    poses = {"red": block_pose_on_table(config.world.scene, X, Y)}
+    plan = top_down_approach(runner, graph, config)
+    plan = dataclasses.replace(plan, stop_at_reflex=20.0, watch_until=2, carry=[plan.extra[0]],
+                               carry_path=[int(plan.path[1]), graph.home])
+    way_home_s = {}
+    for speeds in (None, (1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0)):
+        carried = dataclasses.replace(plan, carry_joint_speeds=speeds)
+        record = runner.trial(poses, lambda objects, carried=carried: carried).to_dict()
+        way_home_s[speeds] = sum(m.simulated_s for m in runner.move_times if m.part == "way home")
+        assert all(record["return_held_truth"]) and outcome(runner, record)["agent"] == "grasp"
+        assert record.get("carry_joint_speeds") == (None if speeds is None else list(speeds))
+        assert replay_plan(record).carry_joint_speeds == speeds
+    assert way_home_s[(1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0)] < way_home_s[None]
+
+
 def test_a_closed_hand_holds_still_at_home_before_its_last_look(small_graph, runner):
     graph, _, config = small_graph
     poses = {"red": block_pose_on_table(config.world.scene, X, Y)}

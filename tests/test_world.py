@@ -157,3 +157,27 @@ def test_the_agent_refuses_a_path_it_cannot_follow_in_one_line(path, observe, wo
     with pytest.raises(ValueError) as error:
         world.agent.set_path(context, path, observe)
     assert words in str(error.value) and "\n" not in str(error.value)
+
+
+def test_a_path_given_joint_speeds_moves_each_joint_at_up_to_its_own():
+    """Exp 13's carry: a segment takes as long as its slowest joint needs at its own speed; any other path
+    bounds the fastest joint at max_joint_speed (1 rad/s)."""
+    config = WorldConfig(mode="dynamic", scene=SceneSettings(blocks=[], palm_marker=False))
+    world = build_world(config, log_commands=True)
+    simulator = Simulator(world.diagram)
+    context = simulator.get_mutable_context()
+    home = np.r_[config.home_q, 100.0]
+    target = home + np.r_[0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.8, 0.0]  # s0 0.2 s at 1.5 rad/s, w2 0.2 s at 4
+    arrivals = []
+    for speeds in (None, [1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0]):
+        world.reset(context, home[:7], 100.0)
+        context.SetTime(0.0)
+        simulator.Initialize()
+        assert follow_path(world, simulator, target[None], joint_speeds=speeds, prompt=True)
+        times, commands = world.command_log(context)
+        arrivals.append(times[np.flatnonzero(np.abs(commands.T - target).max(axis=1) < 1e-9)[0]])
+    assert arrivals[0] == pytest.approx(0.8, abs=0.03) and arrivals[1] == pytest.approx(0.2, abs=0.03)
+    agent_context = world.agent.GetMyMutableContextFromRoot(context)
+    with pytest.raises(ValueError, match="joint speeds are 7 positive rad/s") as error:
+        world.agent.set_path(agent_context, target[None], joint_speeds=[1.0] * 6)
+    assert "\n" not in str(error.value)

@@ -45,7 +45,8 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
 - carry: once the hand closes on the block, it lifts it toward the camera (off the table, which lies beyond
   the block) and carries it home over nodes whose palm is at least that much nearer the camera than the
   block's centre (`carry_route`), instead of back down the way it came, where the block hanging below the
-  fingers meets the table; it stops at every `carry_stride`-th node of that route (`carry_stops`).
+  fingers meets the table; it stops at every `carry_stride`-th node of that route (`carry_stops`), each
+  joint moving at up to its own speed (`exp13.carry_joint_speeds`, the arm's published limits).
 """
 from __future__ import annotations
 
@@ -680,5 +681,7 @@ class Exp13Planner:
         return Plan(path=[int(n) for n in path], n_f=int(path[-1]), extra=prefix + extra, q_f_star=extra[-1],
                          w2=w2, info=info, target_color=self.target_color, watch_until=watched,
                          stop_at_reflex=self.drop_percent, past_own_hand=True,
-                         carry=carry if carry_path else [], carry_path=carry_path, hold_at_home_s=HOLD_AT_HOME_S,
+                         carry=carry if carry_path else [], carry_path=carry_path,
+                         carry_joint_speeds=tuple(s.carry_joint_speeds) if carry_path else None,
+                         hold_at_home_s=HOLD_AT_HOME_S,
                          prompt_moves=True)

@@ -28,7 +28,8 @@ class Plan:
     `past_own_hand` an apparent change is judged only on the pixels its own hand does not cover then
     (Exp. 13: its hand in front of the target is no change of the target). With `carry_path` (graph nodes
     to home), a hand that closed unbidden after waypoint `watch_until` goes home through the `carry`
-    configurations and then those nodes, not the way it came (Exp. 13's lift and carry). With `hold_at_home_s`,
+    configurations and then those nodes, not the way it came (Exp. 13's lift and carry), each joint at up to
+    its own speed in `carry_joint_speeds` (rad/s) if set, else all at the agent's. With `hold_at_home_s`,
     a hand that closed unbidden holds still that long at home before the last look there (Exp. 13: a block
     slipping from the hand as it arrives has fallen by then, and the fingers have shut on nothing). With
     `prompt_moves`, each move starts as soon as the agent has taken its percept at the last one, not when
@@ -46,6 +47,7 @@ class Plan:
     past_own_hand: bool = False
     carry: list = field(default_factory=list)
     carry_path: list[int] = field(default_factory=list)
+    carry_joint_speeds: tuple | None = None
     hold_at_home_s: float | None = None
     prompt_moves: bool = False
 
@@ -94,7 +96,10 @@ def replay_plan(record: dict) -> Plan:
                 w2=record.get("w2"), info=dict(record.get("info", {})), watch_until=record.get("watch_until"),
                 stop_at_reflex=record.get("stop_at_reflex"), past_own_hand=bool(record.get("past_own_hand", False)),
                 carry=[np.asarray(q, float) for q in record.get("carry", [])],
-                carry_path=[int(n) for n in record.get("carry_path", [])], hold_at_home_s=record.get("hold_at_home_s"),
+                carry_path=[int(n) for n in record.get("carry_path", [])],
+                carry_joint_speeds=(None if record.get("carry_joint_speeds") is None
+                                    else tuple(float(v) for v in record["carry_joint_speeds"])),
+                hold_at_home_s=record.get("hold_at_home_s"),
                 prompt_moves=bool(record.get("prompt_moves", False)))
 
 

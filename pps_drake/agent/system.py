@@ -3,7 +3,8 @@
 It knows nothing of its kinematics. It senses proprioception (7 joint angles and the aperture), the
 colour and depth images and the Palmar signal; it outputs a commanded configuration. Moving along an
 edge is linear interpolation of every joint angle (paper, section 3.2), at a speed bounded by
-`max_joint_speed` for the fastest joint (infinite in kinematic mode: the arm is placed). At a node
+`max_joint_speed` for the fastest joint (infinite in kinematic mode: the arm is placed), or, on a path
+given its own joint speeds, each joint bounded by its own (Exp 13's carry home). At a node
 marked for observation it waits until proprioception says the arm has arrived and is still, then
 hands a `Percept` to the `on_percept` callback: what is learned from it is plain Python elsewhere.
 """
@@ -50,6 +51,7 @@ class PathState:
     previous: np.ndarray = field(default_factory=lambda: np.full(N_COMMAND, np.nan))
     done: bool = True
     closed_drop: float | None = None  # end a waypoint once the hand has closed this far (%) unbidden
+    joint_speeds: np.ndarray | None = None  # (7,) rad/s, each joint's own bound; None: `max_joint_speed` for all
 
     def __deepcopy__(self, memo):
         # Drake clones abstract state at every update; the path arrays are never mutated in place.
@@ -80,10 +82,12 @@ class Agent(LeafSystem):
         self._set(context, PathState(start=command, command=command))
 
     def set_path(self, context, waypoints: np.ndarray, observe: np.ndarray | None = None,
-                 closed_drop: float | None = None) -> None:
+                 closed_drop: float | None = None, joint_speeds=None) -> None:
         """Follow `waypoints` (k, 8) from the current command; observe marks the nodes to take percepts at.
         With `closed_drop` (%), a waypoint also ends once the hand has closed unbidden, its aperture that
-        much below the command, and the arm and fingers are still: what the hand holds stops it there."""
+        much below the command, and the arm and fingers are still: what the hand holds stops it there.
+        With `joint_speeds` (7 rad/s), each segment takes as long as its slowest joint needs at its own
+        speed, instead of its largest angle at `max_joint_speed`."""
         waypoints = np.atleast_2d(np.asarray(waypoints, float))
         if waypoints.ndim != 2 or waypoints.shape[1] != N_COMMAND or not np.all(np.isfinite(waypoints)):
             raise ValueError(f"a path is a (k, {N_COMMAND}) array of finite joint angles + aperture, "
@@ -91,9 +95,14 @@ class Agent(LeafSystem):
         observe = np.ones(len(waypoints), bool) if observe is None else np.asarray(observe, bool)
         if observe.shape != (len(waypoints),):
             raise ValueError(f"observe needs one flag per waypoint ({len(waypoints)}), not {observe.shape}")
+        if joint_speeds is not None:
+            joint_speeds = np.asarray(joint_speeds, float)
+            if joint_speeds.shape != (7,) or not np.all(np.isfinite(joint_speeds) & (joint_speeds > 0)):
+                raise ValueError(f"joint speeds are 7 positive rad/s, not {joint_speeds.tolist()}")
         current = self.state(context).command
         self._set(context, PathState(path=waypoints, observe=observe, start=current.copy(),
-                                     command=current.copy(), done=len(waypoints) == 0, closed_drop=closed_drop))
+                                     command=current.copy(), done=len(waypoints) == 0, closed_drop=closed_drop,
+                                     joint_speeds=joint_speeds))
 
     def state(self, context) -> PathState:
         return context.get_abstract_state(self._state).get_value()
@@ -118,7 +127,10 @@ class Agent(LeafSystem):
         target = s.path[s.index]
         if not s.arrived:
             span = float(np.max(np.abs(target[:7] - s.start[:7])))
-            if math.isinf(self.max_joint_speed) or span < 1e-12:
+            if s.joint_speeds is not None and not math.isinf(self.max_joint_speed):
+                duration = float(np.max(np.abs(target[:7] - s.start[:7]) / s.joint_speeds))
+                s.progress = 1.0 if duration < 1e-12 else min(1.0, s.progress + dt / duration)
+            elif math.isinf(self.max_joint_speed) or span < 1e-12:
                 s.progress = 1.0
             else:
                 s.progress = min(1.0, s.progress + self.max_joint_speed * dt / span)

@@ -39,6 +39,7 @@ class TrialRecord:
     past_own_hand: bool = False
     carry: list | None = None  # Exp 13's way home with the block in hand (`Plan.carry`, `Plan.carry_path`)
     carry_path: list | None = None
+    carry_joint_speeds: list | None = None  # Exp 13: each joint's speed on the carry (`Plan.carry_joint_speeds`)
     hold_at_home_s: float | None = None  # Exp 13: the hold at home after a hand closed (`Plan.hold_at_home_s`)
     prompt_moves: bool | None = None  # Exp 13: True, each move started at once (`Plan.prompt_moves`)
     info: dict = field(default_factory=dict)
@@ -67,8 +68,8 @@ class TrialRecord:
     def to_dict(self) -> dict:
         """The stored form: every field in order, less the optional ones that were never set."""
         out = dataclasses.asdict(self)
-        for name in ("carry", "carry_path", "hold_at_home_s", "prompt_moves", "object_masks", "return_hand_meets",
-                     "return_held_truth", "return_target_seen"):
+        for name in ("carry", "carry_path", "carry_joint_speeds", "hold_at_home_s", "prompt_moves", "object_masks",
+                     "return_hand_meets", "return_held_truth", "return_target_seen"):
             if out[name] is None:
                 del out[name]
         return out

@@ -101,18 +101,19 @@ class TrialWorld:
         return self.world.block_poses(self.context)
 
     def _go(self, q: np.ndarray, aperture: float = 100.0, may_be_kinematic: bool = True,
-            closed_drop: float | None = None, part: str = "way in", prompt: bool = False):
+            closed_drop: float | None = None, part: str = "way in", prompt: bool = False, joint_speeds=None):
         """Move to one configuration and return the percept taken there (a free move kinematically). With
         `closed_drop`, a hand that closes unbidden on the way ends the move once it is still there; with
-        `prompt`, the move ends at the agent's next update after that percept (`follow_path`). The move's
-        times are kept in `move_times` as `part` of the trial."""
+        `prompt`, the move ends at the agent's next update after that percept; with `joint_speeds`, each
+        joint moves at up to its own speed (`follow_path`). The move's times are kept in `move_times` as
+        `part` of the trial."""
         wall, simulated = time.perf_counter(), self.context.get_time()
-        percept = self._move(q, aperture, may_be_kinematic, closed_drop, prompt)
+        percept = self._move(q, aperture, may_be_kinematic, closed_drop, prompt, joint_speeds)
         self.move_times.append(MoveTime(part, self.context.get_time() - simulated, time.perf_counter() - wall))
         return percept
 
     def _move(self, q: np.ndarray, aperture: float, may_be_kinematic: bool, closed_drop: float | None,
-              prompt: bool):
+              prompt: bool, joint_speeds=None):
         self.frames.clear()
         if may_be_kinematic and self.free_motion is not None and self.free_motion.is_free(self.context, q):
             self.free_motion.move(self.context, q)
@@ -122,7 +123,7 @@ class TrialWorld:
             self.kinematic_moves += 1
             self.frames.append(agent.sense(agent_context))  # the percept, as a simulated move delivers it
         elif not follow_path(self.world, self.simulator, np.concatenate([q, [aperture]])[None],
-                             closed_drop=closed_drop, prompt=prompt):
+                             closed_drop=closed_drop, prompt=prompt, joint_speeds=joint_speeds):
             raise PpsError("the agent did not reach a waypoint in time")
         return self.frames[-1]
 
@@ -145,7 +146,8 @@ class TrialWorld:
         (IOU under `apparent_change_iou`; with `plan.past_own_hand`, on the pixels its hand leaves visible)
         or arriving at the end sends it back home along the path. If home does not confirm the change (an
         occlusion), the trajectory runs again, past that waypoint. A hand that closed unbidden after
-        `plan.watch_until` goes home by `plan.carry_waypoints` if the plan has them, and holds still there
+        `plan.watch_until` goes home by `plan.carry_waypoints` if the plan has them (each joint at up to
+        `plan.carry_joint_speeds`, if set), and holds still there
         `plan.hold_at_home_s` before its last look, Drake's truth taken then too (Exp 13); with
         `plan.prompt_moves`, each move after the first percept ends at the agent's next update after its
         percept. Every
@@ -179,14 +181,16 @@ class TrialWorld:
                        for a, b in zip(initial, current)):
                     stop, triggered = k, k
                     break
+            speeds = None
             if closed and plan.carry_path and (plan.watch_until is None or stop > plan.watch_until):
                 back = plan.carry_waypoints(graph)  # lifted, then home over nodes kept high
+                speeds = plan.carry_joint_speeds
             else:
                 back = list(zip(waypoints, nodes))[:max(stop - 1, 0)][::-1]  # the way it came
                 back.append((home_q, graph.home))
             way_home = []
             for q, n in back:
-                final_percept = self._go(q, aperture, part="way home", prompt=prompt)
+                final_percept = self._go(q, aperture, part="way home", prompt=prompt, joint_speeds=speeds)
                 apertures.append(float(final_percept.q[7]))
                 if n >= 0 and hues:
                     way_home.append((n, final_percept, self._held_truth(plan.target_color)))
@@ -256,6 +260,8 @@ class TrialWorld:
             past_own_hand=plan.past_own_hand, info=plan.info,
             carry=[np.asarray(q).tolist() for q in plan.carry] if plan.carry_path else None,
             carry_path=[int(n) for n in plan.carry_path] if plan.carry_path else None,
+            carry_joint_speeds=([float(v) for v in plan.carry_joint_speeds]
+                                if plan.carry_path and plan.carry_joint_speeds is not None else None),
             hold_at_home_s=plan.hold_at_home_s, prompt_moves=True if plan.prompt_moves else None,
             n_waypoints=last, executed_path=path[: stop + 1], stop_index=stop,
             change_seen_at=triggered, occlusion_reruns=occlusions,

@@ -179,23 +179,31 @@ class World:
 
 
 def follow_path(world: World, simulator, waypoints: np.ndarray, observe: np.ndarray | None = None,
-                max_time: float | None = None, closed_drop: float | None = None, prompt: bool = False) -> bool:
+                max_time: float | None = None, closed_drop: float | None = None, prompt: bool = False,
+                joint_speeds=None) -> bool:
     """Have the agent follow `waypoints` (k, 8) in `simulator`'s context; True if it finished in max_time.
 
     The default time limit allows each segment its travel time at the agent's speed plus the settle
     timeout. `closed_drop`: as `Agent.set_path`'s. The world looks whether the agent is done
     every 10 of its update periods, so a path ends up to 0.2 s after the agent's last percept, the arm
     holding still meanwhile (as Exps 1-12 ran); with `prompt`, at the agent's next update after it.
+    `joint_speeds`: as `Agent.set_path`'s.
     """
     context = simulator.get_mutable_context()
     agent_context = world.agent.GetMyMutableContextFromRoot(context)
-    world.agent.set_path(agent_context, waypoints, observe, closed_drop)
+    world.agent.set_path(agent_context, waypoints, observe, closed_drop, joint_speeds)
     settings = world.config.agent
     if max_time is None:
         steps = np.vstack([world.agent.state(agent_context).command, np.atleast_2d(waypoints)])
-        travel = np.abs(np.diff(steps[:, :7], axis=0)).max(axis=1).sum()
+        moves = np.abs(np.diff(steps[:, :7], axis=0))
         speed = world.agent.max_joint_speed
-        max_time = (0.0 if math.isinf(speed) else travel / speed) + len(steps) * (settings.settle_timeout + 0.1)
+        if math.isinf(speed):
+            travel_s = 0.0
+        elif joint_speeds is None:
+            travel_s = moves.max(axis=1).sum() / speed
+        else:
+            travel_s = (moves / np.asarray(joint_speeds, float)).max(axis=1).sum()
+        max_time = travel_s + len(steps) * (settings.settle_timeout + 0.1)
     end = context.get_time() + max_time
     check = settings.update_period * (1 if prompt else 10)
     while not world.agent.is_done(agent_context) and context.get_time() < end:
