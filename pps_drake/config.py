@@ -211,10 +211,10 @@ class Exp13Settings:
     # The carry home stops at every `carry_stride`-th node of its route (1: at each), and at the last before
     # home: each stop waits for the arm, loaded, to settle. 2 halves the stops, each chord spanning two edges.
     carry_stride: int = 2
-    # The carry's speeds (rad/s), each joint its own: the velocity limits of Baxter's published model (s0-e1
-    # 1.5, w0-w2 4), where every other move bounds the fastest joint at `agent.max_joint_speed`. Its
-    # travel is most of a grasp's time.
-    carry_joint_speeds: list[float] = field(default_factory=lambda: [1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0])
+    # The carry's speeds (rad/s), each joint its own, from the lift on; empty: the fastest joint at
+    # `agent.max_joint_speed`, as every other move. Baxter's published limits, [1.5, 1.5, 1.5, 1.5, 4, 4, 4],
+    # make a grasp 1.2x faster, but blocks then slide out of the fingers at home after the last look (README)
+    carry_joint_speeds: list[float] = field(default_factory=list)
     attempts: int = 5  # per placement, the first included: a detected miss or bump is tried again
     wave: int = 8  # attempts run in waves: nodes grown in a wave are there for the waves after it
     ablation_placements: int = 10  # the first this many placements (at most all) run with each ingredient off
@@ -371,8 +371,9 @@ class RunConfig:
                f"exp13.lift_points_m must be one or more heights within (0, 0.3] m and exp13.lift_iterations "
                f"at least 1, not {e.lift_points_m} and {e.lift_iterations}")
         _check(e.carry_stride >= 1, f"exp13.carry_stride must be at least 1 (a stop at every node), not {e.carry_stride}")
-        _check(len(e.carry_joint_speeds) == 7 and all(math.isfinite(v) and v > 0 for v in e.carry_joint_speeds),
-               f"exp13.carry_joint_speeds must be 7 positive speeds (rad/s), not {e.carry_joint_speeds}")
+        _check(not e.carry_joint_speeds or (len(e.carry_joint_speeds) == 7
+                                             and all(math.isfinite(v) and v > 0 for v in e.carry_joint_speeds)),
+               f"exp13.carry_joint_speeds must be empty or 7 positive speeds (rad/s), not {e.carry_joint_speeds}")
         _check(e.ablation_placements >= 0, f"exp13.ablation_placements must be >= 0, not {e.ablation_placements}")
         a = self.analysis
         _check(a.perception_nodes >= 1 and a.probe_nodes >= 0,

@@ -600,7 +600,7 @@ def test_exp13_runs_its_attempts_scores_them_and_reports(exp13_run, small_graph)
             assert len(a["return_target_seen"]) == len(a["return_nodes"])
             if a.get("carry_path"):  # a way home with the block in hand, kept for its replay
                 assert a["carry_path"][-1] == small_graph[0].home and len(a["carry"]) == len(config.exp13.lift_points_m)
-                assert a["carry_joint_speeds"] == config.exp13.carry_joint_speeds
+                assert "carry_joint_speeds" not in a  # at the agent's speed, as by default
         for a in attempts:  # the target seen whole: its silhouette holds its colour mask's largest part
             if a["objects"]:
                 assert a["objects"][0]["body_pixels"] >= 0.5 * a["objects"][0]["mask_pixels"]
@@ -661,10 +661,12 @@ def test_an_exp13_placement_replays_attempt_by_attempt(exp13_run, small_graph, t
     assert (tmp_path / "exp13.html").stat().st_size > 1000
 
 
-def test_the_carrys_joint_speeds_are_within_the_models_velocity_limits_and_checked():
-    world = build_world(WorldConfig(mode="dynamic"))
-    upper = [j.velocity_upper_limits()[0] for j in robot_joints(world.plant, world.models.robot)[:7]]
-    assert Exp13Settings().carry_joint_speeds == pytest.approx(upper)  # the published model's own
+def test_the_carrys_joint_speeds_are_none_or_seven_positive_ones_and_the_published_limits_are_the_models():
+    RunConfig(exp13=Exp13Settings(carry_joint_speeds=[])).validate()
+    RunConfig(exp13=Exp13Settings(carry_joint_speeds=[1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0])).validate()
     for bad in ([1.5] * 6, [1.5] * 6 + [0.0], [1.5] * 6 + [float("inf")]):
-        with pytest.raises(ConfigError, match="exp13.carry_joint_speeds must be 7 positive speeds"):
+        with pytest.raises(ConfigError, match="exp13.carry_joint_speeds must be empty or 7 positive speeds"):
             RunConfig(exp13=Exp13Settings(carry_joint_speeds=bad)).validate()
+    world = build_world(WorldConfig(mode="dynamic"))  # the limits the README and the config comment quote
+    upper = [j.velocity_upper_limits()[0] for j in robot_joints(world.plant, world.models.robot)[:7]]
+    assert upper == [1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0]

@@ -46,7 +46,7 @@ and its palm percepts after moves it makes itself. The ingredients, each of whic
   the block) and carries it home over nodes whose palm is at least that much nearer the camera than the
   block's centre (`carry_route`), instead of back down the way it came, where the block hanging below the
   fingers meets the table; it stops at every `carry_stride`-th node of that route (`carry_stops`), each
-  joint moving at up to its own speed (`exp13.carry_joint_speeds`, the arm's published limits).
+  joint moving at up to its own speed if `exp13.carry_joint_speeds` gives them.
 """
 from __future__ import annotations
 
@@ -682,6 +682,6 @@ class Exp13Planner:
                          w2=w2, info=info, target_color=self.target_color, watch_until=watched,
                          stop_at_reflex=self.drop_percent, past_own_hand=True,
                          carry=carry if carry_path else [], carry_path=carry_path,
-                         carry_joint_speeds=tuple(s.carry_joint_speeds) if carry_path else None,
+                         carry_joint_speeds=tuple(s.carry_joint_speeds) if carry_path and s.carry_joint_speeds else None,
                          hold_at_home_s=HOLD_AT_HOME_S,
                          prompt_moves=True)

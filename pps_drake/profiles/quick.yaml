@@ -99,7 +99,7 @@ exp13:
   lift_points_m: [0.05, 0.1]
   lift_iterations: 2
   carry_stride: 2
-  carry_joint_speeds: [1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0]
+  carry_joint_speeds: []
   attempts: 5
   wave: 8
   ablation_placements: 0  # the first command's 3 minutes; the paper profile runs it on 10
