@@ -30,7 +30,7 @@ from pps_drake.agent.approach import (
 from pps_drake.agent.grasp import bridged_gaps, seen_at_home
 from pps_drake.agent.jacobian import central_difference_jacobian, scaled_centers
 from pps_drake.agent.policies import replay_plan
-from pps_drake.config import Exp13Settings, ReachSettings, RunConfig, WorldConfig, dump_config
+from pps_drake.config import Exp13Settings, ReachSettings, RunConfig, dump_config
 from pps_drake.errors import ConfigError
 from pps_drake.experiments.exp13 import Exp13Experiment, Waves
 from pps_drake.experiments.grasp_experiments import score
@@ -39,8 +39,6 @@ from pps_drake.pipeline import collect_results
 from pps_drake.replay import replay
 from pps_drake.report.stages import write_exp13_outputs
 from pps_drake.report.tables import report_markdown
-from pps_drake.sim.models import robot_joints
-from pps_drake.sim.world import build_world
 
 LOWER, UPPER = np.full(7, -3.0), np.full(7, 3.0)
 MIXING = np.random.default_rng(3).normal(size=(7, 3)) * 20
@@ -661,12 +659,10 @@ def test_an_exp13_placement_replays_attempt_by_attempt(exp13_run, small_graph, t
     assert (tmp_path / "exp13.html").stat().st_size > 1000
 
 
-def test_the_carrys_joint_speeds_are_none_or_seven_positive_ones_and_the_published_limits_are_the_models():
+def test_the_carrys_joint_speeds_are_none_or_seven_positive_ones():
+    """(That the published limits are the model's: test_models, the joints' velocity limits.)"""
     RunConfig(exp13=Exp13Settings(carry_joint_speeds=[])).validate()
     RunConfig(exp13=Exp13Settings(carry_joint_speeds=[1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0])).validate()
     for bad in ([1.5] * 6, [1.5] * 6 + [0.0], [1.5] * 6 + [float("inf")]):
         with pytest.raises(ConfigError, match="exp13.carry_joint_speeds must be empty or 7 positive speeds"):
             RunConfig(exp13=Exp13Settings(carry_joint_speeds=bad)).validate()
-    world = build_world(WorldConfig(mode="dynamic"))  # the limits the README and the config comment quote
-    upper = [j.velocity_upper_limits()[0] for j in robot_joints(world.plant, world.models.robot)[:7]]
-    assert upper == [1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0]
